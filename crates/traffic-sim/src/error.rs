@@ -1,0 +1,78 @@
+//! The one error type of the crate.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building or driving a simulation.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SimError {
+    /// A configuration field holds a value outside its valid range.
+    #[error("invalid config field `{field}`: {reason}")]
+    InvalidConfig {
+        /// Dotted path of the offending field, e.g. `road.length`.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A lane index that the road does not have.
+    #[error("unknown lane {lane}: the road has {lanes} lane(s)")]
+    UnknownLane {
+        /// The requested lane.
+        lane: usize,
+        /// Number of lanes on the road.
+        lanes: usize,
+    },
+    /// A vehicle id that is not (or no longer) in the simulation.
+    #[error("unknown vehicle {0}")]
+    UnknownVehicle(u64),
+    /// A command (acceleration or speed) that is NaN or infinite.
+    #[error("non-finite {what} command {value} for vehicle {vehicle}")]
+    NonFiniteCommand {
+        /// `acceleration` or `speed`.
+        what: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The vehicle it was meant for.
+        vehicle: u64,
+    },
+    /// A command sent to a vehicle driven by its car-following model.
+    #[error("vehicle {0} is driven by its car-following model and takes no external command")]
+    NotExternallyControlled(u64),
+    /// A vehicle cannot be placed where it was asked to be.
+    #[error("cannot place vehicle: {0}")]
+    Placement(String),
+    /// A step was asked of an episode that has already ended.
+    #[error("the episode has ended ({0}); reset it first")]
+    EpisodeOver(&'static str),
+    /// A malformed platoon trajectory file or row.
+    #[error("platoon input: {0}")]
+    PlatoonInput(String),
+}
+
+/// Result alias of the crate.
+pub type Result<T> = std::result::Result<T, SimError>;
+
+pub(crate) fn invalid(field: &'static str, reason: impl Into<String>) -> SimError {
+    SimError::InvalidConfig {
+        field,
+        reason: reason.into(),
+    }
+}
+
+/// Checks that `value` is finite and inside `[lo, hi]`.
+pub(crate) fn check_range(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if !value.is_finite() {
+        return Err(invalid(field, format!("must be finite, got {value}")));
+    }
+    if value < lo || value > hi {
+        return Err(invalid(field, format!("must lie in [{lo}, {hi}], got {value}")));
+    }
+    Ok(())
+}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<()> {
+    if !value.is_finite() || value <= 0.0 {
+        return Err(invalid(field, format!("must be finite and > 0, got {value}")));
+    }
+    Ok(())
+}

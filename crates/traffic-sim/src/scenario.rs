@@ -1,0 +1,228 @@
+//! Episodes for one externally controlled ego vehicle: warm-up, the paper's typical start, and
+//! the end conditions (collision, road end, time limit).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::SimConfig;
+use crate::error::{Result, SimError, check_positive, check_range, invalid};
+use crate::sensing::Neighbours;
+use crate::sim::{Collision, Control, Simulation, VehicleId, VehicleSpec, VehicleState};
+
+/// A slower leader placed ahead of the ego at the start (the paper's "typical initial condition").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LeaderStart {
+    /// Bumper-to-bumper gap ahead of the ego, m.
+    pub gap: f64,
+    /// Its speed, m/s; it is also its desired speed (its speed factor is fixed to match), so it
+    /// keeps driving slower than the ego wants to.
+    pub speed: f64,
+}
+
+/// How an ego episode starts and ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ScenarioConfig {
+    /// Traffic-only warm-up before the ego appears, s. The default, 80 s, lets vehicles inserted at
+    /// the start reach the road end (1000 m at 13.89 m/s takes 72 s), so the ego starts in steady
+    /// traffic.
+    pub warm_up: f64,
+    /// The ego's lane.
+    pub ego_lane: usize,
+    /// The ego's front-bumper position, m (the paper's 50 m buffer at the road start).
+    pub ego_position: f64,
+    /// The ego's initial speed, m/s (paper: 13.89).
+    pub ego_speed: f64,
+    /// The slower leader (paper: 12.89 m/s); `None` starts behind whatever traffic is there.
+    pub leader: Option<LeaderStart>,
+    /// Traffic in the ego's lane within this distance behind the ego's rear or ahead of the
+    /// placed leader (or the ego, without leader) is removed when the ego appears, m.
+    pub clearance: f64,
+    /// Episode time limit after the ego appears, s (truncation).
+    pub time_limit: f64,
+}
+
+impl Default for ScenarioConfig {
+    fn default() -> Self {
+        Self {
+            warm_up: 80.0,
+            ego_lane: 0,
+            ego_position: 50.0,
+            ego_speed: 13.89,
+            leader: Some(LeaderStart { gap: 30.0, speed: 12.89 }),
+            clearance: 15.0,
+            time_limit: 120.0,
+        }
+    }
+}
+
+impl ScenarioConfig {
+    /// Checks every field against the road of `sim`.
+    pub fn validate(&self, sim: &SimConfig) -> Result<()> {
+        check_range("scenario.warm_up", self.warm_up, 0.0, 1e5)?;
+        if self.ego_lane >= sim.road.lanes {
+            return Err(SimError::UnknownLane { lane: self.ego_lane, lanes: sim.road.lanes });
+        }
+        check_range("scenario.ego_position", self.ego_position, sim.ego.length, sim.road.length)?;
+        check_range("scenario.ego_speed", self.ego_speed, 0.0, 1e3)?;
+        if let Some(l) = self.leader {
+            check_range("scenario.leader.gap", l.gap, 0.0, sim.road.length)?;
+            check_positive("scenario.leader.speed", l.speed)?;
+            if self.ego_position + l.gap + sim.traffic.length > sim.road.length {
+                return Err(invalid("scenario.leader.gap", "the leader would start beyond the road end"));
+            }
+        }
+        check_range("scenario.clearance", self.clearance, 0.0, 1e4)?;
+        check_positive("scenario.time_limit", self.time_limit)?;
+        Ok(())
+    }
+}
+
+/// Where an episode stands after a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EpisodeStatus {
+    /// Still going.
+    Running,
+    /// The ego collided (termination).
+    Collision(Collision),
+    /// The ego's front reached the road end (termination).
+    ReachedEnd,
+    /// The time limit ran out (truncation).
+    TimeLimit,
+}
+
+impl EpisodeStatus {
+    /// Whether the episode is over for any reason.
+    pub fn is_over(&self) -> bool {
+        !matches!(self, Self::Running)
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Collision(_) => "collision",
+            Self::ReachedEnd => "road end",
+            Self::TimeLimit => "time limit",
+        }
+    }
+}
+
+/// One ego vehicle in traffic, episode by episode. Resetting reuses every buffer.
+pub struct EgoEpisode {
+    sim: Simulation,
+    scenario: ScenarioConfig,
+    ego: VehicleId,
+    start_step: u64,
+    status: EpisodeStatus,
+    seed: u64,
+}
+
+impl EgoEpisode {
+    /// Validates both configs and starts the first episode with `seed`.
+    pub fn new(sim: SimConfig, scenario: ScenarioConfig, seed: u64) -> Result<Self> {
+        scenario.validate(&sim)?;
+        let sim = Simulation::new(sim, seed)?;
+        let mut ep = Self { sim, scenario, ego: 0, start_step: 0, status: EpisodeStatus::Running, seed };
+        ep.reset(seed)?;
+        Ok(ep)
+    }
+
+    /// Starts a new episode: empty road, warm-up, then the ego (and its leader) placed.
+    pub fn reset(&mut self, seed: u64) -> Result<()> {
+        let sc = self.scenario;
+        self.seed = seed;
+        self.sim.reset(seed);
+        let warm_steps = (sc.warm_up / self.sim.config().dt).round() as u64;
+        for _ in 0..warm_steps {
+            self.sim.step();
+        }
+        let cfg = *self.sim.config();
+        let ego_rear = sc.ego_position - cfg.ego.length;
+        let ahead = match sc.leader {
+            Some(l) => sc.ego_position + l.gap + cfg.traffic.length,
+            None => sc.ego_position,
+        };
+        self.sim.clear_region(sc.ego_lane, ego_rear - sc.clearance, ahead + sc.clearance + cfg.traffic.length)?;
+        self.ego = self.sim.add_vehicle(VehicleSpec {
+            lane: sc.ego_lane,
+            pos: sc.ego_position,
+            speed: sc.ego_speed,
+            control: Control::Acceleration,
+            speed_factor: None,
+        })?;
+        if let Some(l) = sc.leader {
+            self.sim.add_vehicle(VehicleSpec {
+                lane: sc.ego_lane,
+                pos: ahead,
+                speed: l.speed,
+                control: Control::Model,
+                speed_factor: Some(l.speed / cfg.road.speed_limit),
+            })?;
+        }
+        self.start_step = self.sim.steps();
+        self.status = EpisodeStatus::Running;
+        Ok(())
+    }
+
+    /// Applies `accel` (clipped to the ego bounds) over the next step and, if `target_lane` is
+    /// given, changes the ego to that adjacent lane at the end of the step's movement.
+    pub fn step(&mut self, accel: f64, target_lane: Option<usize>) -> Result<EpisodeStatus> {
+        if self.status.is_over() {
+            return Err(SimError::EpisodeOver(self.status.name()));
+        }
+        self.sim.set_acceleration(self.ego, accel)?;
+        if let Some(lane) = target_lane {
+            self.sim.request_lane_change(self.ego, lane)?;
+        }
+        self.sim.step();
+        let ego = self.sim.vehicle(self.ego)?;
+        self.status = if let Some(c) = self.sim.collisions().iter().find(|c| c.vehicle == self.ego) {
+            EpisodeStatus::Collision(*c)
+        } else if ego.pos >= self.sim.config().road.length {
+            EpisodeStatus::ReachedEnd
+        } else if self.elapsed() >= self.scenario.time_limit - 1e-9 {
+            EpisodeStatus::TimeLimit
+        } else {
+            EpisodeStatus::Running
+        };
+        Ok(self.status)
+    }
+
+    /// Seconds since the ego appeared.
+    pub fn elapsed(&self) -> f64 {
+        (self.sim.steps() - self.start_step) as f64 * self.sim.config().dt
+    }
+
+    /// The status after the last step.
+    pub fn status(&self) -> EpisodeStatus {
+        self.status
+    }
+
+    /// The seed of the current episode.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The ego's id.
+    pub fn ego_id(&self) -> VehicleId {
+        self.ego
+    }
+
+    /// The ego's state.
+    pub fn ego(&self) -> Result<VehicleState> {
+        self.sim.vehicle(self.ego)
+    }
+
+    /// The ego's six neighbours.
+    pub fn neighbours(&self) -> Result<Neighbours> {
+        self.sim.neighbours(self.ego)
+    }
+
+    /// The underlying simulation.
+    pub fn sim(&self) -> &Simulation {
+        &self.sim
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &ScenarioConfig {
+        &self.scenario
+    }
+}
