@@ -25,10 +25,18 @@ pub trait CarFollowing {
 
     /// Speed after one step of `dt` seconds, given the current `speed`, the vehicle's
     /// `max_speed` (desired speed) and the leader, if any. `random` is uniform in [0, 1).
-    fn next_speed(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64, random: f64) -> f64;
+    fn next_speed(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+        random: f64,
+    ) -> f64;
 
     /// Deterministic acceleration the model would apply (no randomness), for lane-change models.
-    fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> f64;
+    fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64)
+    -> f64;
 
     /// Highest speed at which a vehicle may be inserted behind `leader`, or `None` if it may not be
     /// inserted at all (the gap is too small).
@@ -69,13 +77,26 @@ impl CarFollowing for CarFollowModel {
         }
     }
     #[inline]
-    fn next_speed(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64, random: f64) -> f64 {
+    fn next_speed(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+        random: f64,
+    ) -> f64 {
         match self {
             Self::Krauss(m) => m.next_speed(speed, max_speed, leader, dt, random),
             Self::Idm(m) => m.next_speed(speed, max_speed, leader, dt, random),
         }
     }
-    fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> f64 {
+    fn acceleration(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+    ) -> f64 {
         match self {
             Self::Krauss(m) => m.acceleration(speed, max_speed, leader, dt),
             Self::Idm(m) => m.acceleration(speed, max_speed, leader, dt),

@@ -22,7 +22,12 @@ pub struct RoadConfig {
 
 impl Default for RoadConfig {
     fn default() -> Self {
-        Self { length: 1000.0, lanes: 2, lane_width: 3.2, speed_limit: 13.89 }
+        Self {
+            length: 1000.0,
+            lanes: 2,
+            lane_width: 3.2,
+            speed_limit: 13.89,
+        }
     }
 }
 
@@ -104,7 +109,10 @@ impl VehicleType {
         check_range("traffic.speed_factor_dev", self.speed_factor_dev, 0.0, 10.0)?;
         check_positive("traffic.speed_factor_min", self.speed_factor_min)?;
         if self.speed_factor_max < self.speed_factor_min || !self.speed_factor_max.is_finite() {
-            return Err(invalid("traffic.speed_factor_max", "must be finite and >= speed_factor_min"));
+            return Err(invalid(
+                "traffic.speed_factor_max",
+                "must be finite and >= speed_factor_min",
+            ));
         }
         Ok(())
     }
@@ -124,7 +132,10 @@ pub struct FlowConfig {
 
 impl Default for FlowConfig {
     fn default() -> Self {
-        Self { rate: 0.11, max_pending: 64 }
+        Self {
+            rate: 0.11,
+            max_pending: 64,
+        }
     }
 }
 
@@ -182,7 +193,11 @@ pub struct EgoConfig {
 
 impl Default for EgoConfig {
     fn default() -> Self {
-        Self { length: 5.0, a_min: -4.5, a_max: 2.6 }
+        Self {
+            length: 5.0,
+            a_min: -4.5,
+            a_max: 2.6,
+        }
     }
 }
 
@@ -229,7 +244,10 @@ impl SimConfig {
         check_range("dt", self.dt, 1e-3, 10.0)?;
         check_range("road.length", self.road.length, 1.0, 1e6)?;
         if self.road.lanes == 0 || self.road.lanes > 16 {
-            return Err(invalid("road.lanes", format!("must be in 1..=16, got {}", self.road.lanes)));
+            return Err(invalid(
+                "road.lanes",
+                format!("must be in 1..=16, got {}", self.road.lanes),
+            ));
         }
         check_positive("road.lane_width", self.road.lane_width)?;
         check_positive("road.speed_limit", self.road.speed_limit)?;
@@ -241,13 +259,24 @@ impl SimConfig {
         check_range("lane_change.politeness", lc.politeness, 0.0, 10.0)?;
         check_range("lane_change.threshold", lc.threshold, 0.0, 100.0)?;
         check_positive("lane_change.max_imposed_braking", lc.max_imposed_braking)?;
-        check_range("lane_change.keep_right_bias", lc.keep_right_bias, 0.0, 100.0)?;
+        check_range(
+            "lane_change.keep_right_bias",
+            lc.keep_right_bias,
+            0.0,
+            100.0,
+        )?;
         check_range("lane_change.interval", lc.interval, 0.0, 1e4)?;
         if !self.flow.rate.is_finite() || self.flow.rate < 0.0 {
-            return Err(invalid("flow.rate", format!("must be finite and >= 0, got {}", self.flow.rate)));
+            return Err(invalid(
+                "flow.rate",
+                format!("must be finite and >= 0, got {}", self.flow.rate),
+            ));
         }
         if self.flow.rate * self.dt > 1.0 {
-            return Err(invalid("flow.rate", "rate * dt must be at most 1 (one vehicle per step)"));
+            return Err(invalid(
+                "flow.rate",
+                "rate * dt must be at most 1 (one vehicle per step)",
+            ));
         }
         check_range("ego.length", self.ego.length, 0.1, 100.0)?;
         if !self.ego.a_min.is_finite() || !self.ego.a_max.is_finite() {
@@ -256,7 +285,10 @@ impl SimConfig {
         if self.ego.a_min >= self.ego.a_max {
             return Err(invalid(
                 "ego.a_min",
-                format!("must be < ego.a_max, got a_min {} >= a_max {}", self.ego.a_min, self.ego.a_max),
+                format!(
+                    "must be < ego.a_max, got a_min {} >= a_max {}",
+                    self.ego.a_min, self.ego.a_max
+                ),
             ));
         }
         check_positive("sensing_range", self.sensing_range)?;

@@ -64,7 +64,10 @@ pub(crate) fn check_range(field: &'static str, value: f64, lo: f64, hi: f64) -> 
         return Err(invalid(field, format!("must be finite, got {value}")));
     }
     if value < lo || value > hi {
-        return Err(invalid(field, format!("must lie in [{lo}, {hi}], got {value}")));
+        return Err(invalid(
+            field,
+            format!("must lie in [{lo}, {hi}], got {value}"),
+        ));
     }
     Ok(())
 }
@@ -72,7 +75,10 @@ pub(crate) fn check_range(field: &'static str, value: f64, lo: f64, hi: f64) -> 
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<()> {
     if !value.is_finite() || value <= 0.0 {
-        return Err(invalid(field, format!("must be finite and > 0, got {value}")));
+        return Err(invalid(
+            field,
+            format!("must be finite and > 0, got {value}"),
+        ));
     }
     Ok(())
 }

@@ -27,7 +27,14 @@ impl Idm {
     /// `DISTANCE_WANTED = 5 + LENGTH` between vehicle centres; with 5 m cars that is a 5 m
     /// bumper-to-bumper gap, which is what `min_gap` holds here.
     pub fn highway_env() -> Self {
-        Self { accel: 3.0, decel: 5.0, min_gap: 5.0, time_headway: 1.5, delta: 4.0, accel_limit: 6.0 }
+        Self {
+            accel: 3.0,
+            decel: 5.0,
+            min_gap: 5.0,
+            time_headway: 1.5,
+            delta: 4.0,
+            accel_limit: 6.0,
+        }
     }
 
     /// Checks every parameter.
@@ -48,7 +55,9 @@ impl Idm {
             Some(l) => {
                 let dv = speed - l.speed;
                 let s_star = self.min_gap
-                    + (speed * self.time_headway + speed * dv / (2.0 * (self.accel * self.decel).sqrt())).max(0.0);
+                    + (speed * self.time_headway
+                        + speed * dv / (2.0 * (self.accel * self.decel).sqrt()))
+                    .max(0.0);
                 let s = l.gap.max(1e-3);
                 (s_star / s).powi(2)
             }
@@ -69,15 +78,33 @@ impl CarFollowing for Idm {
         false
     }
 
-    fn next_speed(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64, _random: f64) -> f64 {
+    fn next_speed(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+        _random: f64,
+    ) -> f64 {
         (speed + self.raw_acceleration(speed, max_speed, leader) * dt).max(0.0)
     }
 
-    fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, _dt: f64) -> f64 {
+    fn acceleration(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        _dt: f64,
+    ) -> f64 {
         self.raw_acceleration(speed, max_speed, leader)
     }
 
-    fn insertion_speed(&self, max_speed: f64, leader: Option<&LeaderInfo>, _dt: f64) -> Option<f64> {
+    fn insertion_speed(
+        &self,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        _dt: f64,
+    ) -> Option<f64> {
         let Some(l) = leader else {
             return Some(max_speed);
         };
@@ -122,7 +149,11 @@ mod tests {
     #[test]
     fn standing_behind_standing_leader_at_s0_brakes_exactly_a() {
         let m = Idm::highway_env();
-        let l = LeaderInfo { gap: 5.0, speed: 0.0, decel: 5.0 };
+        let l = LeaderInfo {
+            gap: 5.0,
+            speed: 0.0,
+            decel: 5.0,
+        };
         // s* = s0, so a = accel * (1 - 0 - 1) = 0 at v = 0; the model neither creeps nor backs off.
         assert_eq!(m.raw_acceleration(0.0, 20.0, Some(&l)), 0.0);
     }

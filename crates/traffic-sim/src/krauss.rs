@@ -79,7 +79,13 @@ impl Krauss {
 
     /// `MSCFModel::calculateEmergencyDeceleration`: the deceleration that avoids a collision when
     /// regular braking is not enough (case 1: the leader's braking distance helps; case 2: not).
-    fn emergency_deceleration(&self, gap: f64, speed: f64, leader_speed: f64, leader_decel: f64) -> f64 {
+    fn emergency_deceleration(
+        &self,
+        gap: f64,
+        speed: f64,
+        leader_speed: f64,
+        leader_decel: f64,
+    ) -> f64 {
         // The reference README (SUMO 1.28) gives `decel` for a non-positive gap.
         if gap <= 0.0 {
             return self.decel;
@@ -107,9 +113,18 @@ impl Krauss {
 
     /// `MSCFModel::finalizeSpeed` + `MSCFModel_Krauss::patchSpeedBeforeLC`: bounds the planned
     /// speed `v_pos` and applies dawdling with the uniform draw `random` in [0, 1).
-    pub fn finalize_speed(&self, old_v: f64, v_pos: f64, max_speed: f64, dt: f64, random: f64) -> f64 {
+    pub fn finalize_speed(
+        &self,
+        old_v: f64,
+        v_pos: f64,
+        max_speed: f64,
+        dt: f64,
+        random: f64,
+    ) -> f64 {
         let v_min_emergency = (old_v - self.emergency_decel * dt).max(0.0);
-        let v_min = (old_v - self.decel * dt).max(0.0).min(v_pos.max(v_min_emergency));
+        let v_min = (old_v - self.decel * dt)
+            .max(0.0)
+            .min(v_pos.max(v_min_emergency));
         let a_max = (max_speed - old_v) / dt;
         let v_max = (old_v + a_max * dt).min(old_v + self.accel * dt).min(v_pos);
         let v_max = v_min.max(v_max);
@@ -149,7 +164,8 @@ pub fn stop_speed_euler(gap: f64, decel: f64, tau: f64, dt: f64) -> f64 {
     let b = decel * dt;
     let t = tau;
     let s = dt;
-    let n = (0.5 - ((t + ((s * s) + (4.0 * ((s * ((2.0 * g / b) - t)) + (t * t)))).sqrt() * -0.5) / s))
+    let n = (0.5
+        - ((t + ((s * s) + (4.0 * ((s * ((2.0 * g / b) - t)) + (t * t)))).sqrt() * -0.5) / s))
         .floor();
     let h = 0.5 * n * (n - 1.0) * b * s + n * b * t;
     let r = (g - h) / (n * s + t);
@@ -161,7 +177,14 @@ impl CarFollowing for Krauss {
         self.sigma > 0.0
     }
 
-    fn next_speed(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64, random: f64) -> f64 {
+    fn next_speed(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+        random: f64,
+    ) -> f64 {
         let v_pos = match leader {
             Some(l) => self.follow_speed(speed, l, dt),
             None => speed + self.accel * dt,
@@ -169,12 +192,20 @@ impl CarFollowing for Krauss {
         self.finalize_speed(speed, v_pos, max_speed, dt, random)
     }
 
-    fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> f64 {
+    fn acceleration(
+        &self,
+        speed: f64,
+        max_speed: f64,
+        leader: Option<&LeaderInfo>,
+        dt: f64,
+    ) -> f64 {
         let v_pos = match leader {
             Some(l) => self.follow_speed(speed, l, dt),
             None => speed + self.accel * dt,
         };
-        let v = v_pos.min(max_speed).max((speed - self.emergency_decel * dt).max(0.0));
+        let v = v_pos
+            .min(max_speed)
+            .max((speed - self.emergency_decel * dt).max(0.0));
         (v - speed) / dt
     }
 
@@ -227,7 +258,14 @@ mod tests {
 
     #[test]
     fn free_vehicle_accelerates_to_the_speed_limit() {
-        let k = Krauss { accel: 2.6, decel: 4.5, emergency_decel: 9.0, tau: 1.0, sigma: 0.0, min_gap: 2.5 };
+        let k = Krauss {
+            accel: 2.6,
+            decel: 4.5,
+            emergency_decel: 9.0,
+            tau: 1.0,
+            sigma: 0.0,
+            min_gap: 2.5,
+        };
         assert!((k.next_speed(10.0, 13.89, None, 0.1, 0.0) - 10.26).abs() < 1e-12);
         assert_eq!(k.next_speed(13.8, 13.89, None, 0.1, 0.0), 13.89);
     }
@@ -239,16 +277,34 @@ mod tests {
         // is needed, so the emergency branch runs: b1 = 100/10 = 10 > 4.5, case 2 gives
         // (100 - 0)/10 = 10, amplified to 12 -> x = 10 - 1.2 = 8.8. finalizeSpeed then bounds it by
         // emergencyDecel: max(8.8, 10 - 0.9) = 9.1.
-        let k = Krauss { accel: 2.6, decel: 4.5, emergency_decel: 9.0, tau: 1.0, sigma: 0.0, min_gap: 2.5 };
+        let k = Krauss {
+            accel: 2.6,
+            decel: 4.5,
+            emergency_decel: 9.0,
+            tau: 1.0,
+            sigma: 0.0,
+            min_gap: 2.5,
+        };
         assert!((stop_speed_euler(5.0, 4.5, 1.0, 0.1) - (3.6 + 0.139 / 1.8)).abs() < 1e-12);
         assert!((k.max_safe_follow_speed(5.0, 10.0, 0.0, 4.5, 0.1, false) - 8.8).abs() < 1e-12);
-        let l = LeaderInfo { gap: 7.5, speed: 0.0, decel: 4.5 };
+        let l = LeaderInfo {
+            gap: 7.5,
+            speed: 0.0,
+            decel: 4.5,
+        };
         assert!((k.next_speed(10.0, 13.89, Some(&l), 0.1, 0.0) - 9.1).abs() < 1e-12);
     }
 
     #[test]
     fn dawdling_reduces_by_at_most_sigma_accel_dt() {
-        let k = Krauss { accel: 2.6, decel: 4.5, emergency_decel: 9.0, tau: 1.0, sigma: 0.5, min_gap: 2.5 };
+        let k = Krauss {
+            accel: 2.6,
+            decel: 4.5,
+            emergency_decel: 9.0,
+            tau: 1.0,
+            sigma: 0.5,
+            min_gap: 2.5,
+        };
         let v = k.next_speed(13.89, 13.89, None, 0.1, 0.999_999);
         assert!((v - (13.89 - 0.5 * 2.6 * 0.999_999 * 0.1)).abs() < 1e-12);
         // Below accel (a SUMO quirk: a speed compared with an acceleration) the cut scales with v.

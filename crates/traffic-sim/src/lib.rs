@@ -59,4 +59,6 @@ pub use idm::Idm;
 pub use krauss::Krauss;
 pub use scenario::{EgoEpisode, EpisodeStatus, LeaderStart, ScenarioConfig};
 pub use sensing::{LaneNeighbours, Neighbour, Neighbours};
-pub use sim::{Collision, CollisionSide, Control, SimStats, Simulation, VehicleId, VehicleSpec, VehicleState};
+pub use sim::{
+    Collision, CollisionSide, Control, SimStats, Simulation, VehicleId, VehicleSpec, VehicleState,
+};

@@ -24,12 +24,18 @@ pub struct MobilCase {
 /// The MOBIL incentive minus the (bias-adjusted) threshold if the change is safe, `None` if the
 /// safety criterion forbids it. A change is wanted when the result is positive.
 pub fn mobil_advantage(c: &MobilCase, cfg: &LaneChangeConfig) -> Option<f64> {
-    if c.new_follower_after < -cfg.max_imposed_braking || c.changer_after < -cfg.max_imposed_braking {
+    if c.new_follower_after < -cfg.max_imposed_braking || c.changer_after < -cfg.max_imposed_braking
+    {
         return None;
     }
     let own = c.changer_after - c.changer_now;
-    let others = (c.new_follower_after - c.new_follower_now) + (c.old_follower_after - c.old_follower_now);
-    let bias = if c.to_left { cfg.keep_right_bias } else { -cfg.keep_right_bias };
+    let others =
+        (c.new_follower_after - c.new_follower_now) + (c.old_follower_after - c.old_follower_now);
+    let bias = if c.to_left {
+        cfg.keep_right_bias
+    } else {
+        -cfg.keep_right_bias
+    };
     Some(own + cfg.politeness * others - cfg.threshold - bias)
 }
 
@@ -72,7 +78,10 @@ mod tests {
 
     #[test]
     fn politeness_weighs_the_others() {
-        let cfg = LaneChangeConfig { politeness: 0.5, ..LaneChangeConfig::default() };
+        let cfg = LaneChangeConfig {
+            politeness: 0.5,
+            ..LaneChangeConfig::default()
+        };
         let mut c = case(0.0, 1.0, -1.0, false);
         c.old_follower_after = 0.4;
         // 1.0 + 0.5 * (-1.0 + 0.4) - 0.2 + 0.3 = 0.8

@@ -34,12 +34,31 @@ pub struct PlatoonRow {
 pub fn platoon_config() -> SimConfig {
     SimConfig {
         dt: 0.1,
-        road: RoadConfig { length: 3000.0, lanes: 1, lane_width: 3.2, speed_limit: 16.67 },
-        traffic: VehicleType { sigma: 0.0, speed_factor_dev: 0.0, ..VehicleType::default() },
-        flow: FlowConfig { rate: 0.0, ..FlowConfig::default() },
-        lane_change: LaneChangeConfig { enabled: false, ..LaneChangeConfig::default() },
+        road: RoadConfig {
+            length: 3000.0,
+            lanes: 1,
+            lane_width: 3.2,
+            speed_limit: 16.67,
+        },
+        traffic: VehicleType {
+            sigma: 0.0,
+            speed_factor_dev: 0.0,
+            ..VehicleType::default()
+        },
+        flow: FlowConfig {
+            rate: 0.0,
+            ..FlowConfig::default()
+        },
+        lane_change: LaneChangeConfig {
+            enabled: false,
+            ..LaneChangeConfig::default()
+        },
         // The leader is speed-driven; a_min sets the deceleration its followers assume (4.5, as SUMO).
-        ego: EgoConfig { length: 5.0, a_min: -4.5, a_max: 2.6 },
+        ego: EgoConfig {
+            length: 5.0,
+            a_min: -4.5,
+            a_max: 2.6,
+        },
         ..SimConfig::default()
     }
 }
@@ -50,12 +69,21 @@ pub fn read_rows<R: Read>(reader: R) -> Result<Vec<PlatoonRow>> {
     let mut rows = Vec::new();
     for (i, rec) in rdr.deserialize::<PlatoonRow>().enumerate() {
         let row = rec.map_err(|e| SimError::PlatoonInput(format!("row {}: {e}", i + 1)))?;
-        let finite = [row.time_s, row.pos_m, row.speed_mps, row.accel_mps2, row.leader_profile_speed_mps]
-            .iter()
-            .chain(row.gap_to_leader_m.iter())
-            .all(|x| x.is_finite());
+        let finite = [
+            row.time_s,
+            row.pos_m,
+            row.speed_mps,
+            row.accel_mps2,
+            row.leader_profile_speed_mps,
+        ]
+        .iter()
+        .chain(row.gap_to_leader_m.iter())
+        .all(|x| x.is_finite());
         if !finite {
-            return Err(SimError::PlatoonInput(format!("row {}: non-finite number", i + 1)));
+            return Err(SimError::PlatoonInput(format!(
+                "row {}: non-finite number",
+                i + 1
+            )));
         }
         rows.push(row);
     }
@@ -68,13 +96,27 @@ pub fn read_rows<R: Read>(reader: R) -> Result<Vec<PlatoonRow>> {
 /// Writes rows as CSV with a header and 10 decimals.
 pub fn write_rows<W: Write>(mut w: W, rows: &[PlatoonRow]) -> Result<()> {
     let io = |e: std::io::Error| SimError::PlatoonInput(format!("write: {e}"));
-    writeln!(w, "step,time_s,vehicle,pos_m,speed_mps,accel_mps2,gap_to_leader_m,leader_profile_speed_mps").map_err(io)?;
+    writeln!(
+        w,
+        "step,time_s,vehicle,pos_m,speed_mps,accel_mps2,gap_to_leader_m,leader_profile_speed_mps"
+    )
+    .map_err(io)?;
     for r in rows {
-        let gap = r.gap_to_leader_m.map(|g| format!("{g:.10}")).unwrap_or_default();
+        let gap = r
+            .gap_to_leader_m
+            .map(|g| format!("{g:.10}"))
+            .unwrap_or_default();
         writeln!(
             w,
             "{},{:.1},{},{:.10},{:.10},{:.10},{},{:.10}",
-            r.step, r.time_s, r.vehicle, r.pos_m, r.speed_mps, r.accel_mps2, gap, r.leader_profile_speed_mps
+            r.step,
+            r.time_s,
+            r.vehicle,
+            r.pos_m,
+            r.speed_mps,
+            r.accel_mps2,
+            gap,
+            r.leader_profile_speed_mps
         )
         .map_err(io)?;
     }
@@ -95,18 +137,32 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
     let leaders: Vec<&str> = order
         .iter()
         .copied()
-        .filter(|name| rows.iter().any(|r| r.vehicle == *name && r.gap_to_leader_m.is_none()))
+        .filter(|name| {
+            rows.iter()
+                .any(|r| r.vehicle == *name && r.gap_to_leader_m.is_none())
+        })
         .collect();
     let leader = match leaders.as_slice() {
         [one] => *one,
-        [] => return Err(err("no leader (a vehicle with an empty gap_to_leader_m)".into())),
-        _ => return Err(err(format!("several vehicles without a leader gap: {leaders:?}"))),
+        [] => {
+            return Err(err(
+                "no leader (a vehicle with an empty gap_to_leader_m)".into()
+            ));
+        }
+        _ => {
+            return Err(err(format!(
+                "several vehicles without a leader gap: {leaders:?}"
+            )));
+        }
     };
     let mut leader_rows: Vec<&PlatoonRow> = rows.iter().filter(|r| r.vehicle == leader).collect();
     leader_rows.sort_by_key(|r| r.step);
     for w in leader_rows.windows(2) {
         if w[1].step != w[0].step + 1 {
-            return Err(err(format!("leader rows must cover consecutive steps; {} follows {}", w[1].step, w[0].step)));
+            return Err(err(format!(
+                "leader rows must cover consecutive steps; {} follows {}",
+                w[1].step, w[0].step
+            )));
         }
     }
     let first_step = leader_rows[0].step;
@@ -114,11 +170,19 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
     let mut sim = Simulation::new(cfg, 0)?;
     // Vehicles in input order, each with its sim id once it is on the road.
     let mut ids: Vec<(&str, Option<VehicleId>)> = order.iter().map(|n| (*n, None)).collect();
-    let first_row = |name: &str| rows.iter().filter(|r| r.vehicle == name).min_by_key(|r| r.step);
+    let first_row = |name: &str| {
+        rows.iter()
+            .filter(|r| r.vehicle == name)
+            .min_by_key(|r| r.step)
+    };
     let mut out = Vec::with_capacity(leader_rows.len() * order.len());
     for (k, lr) in leader_rows.iter().enumerate() {
         if k > 0 {
-            if let Some(id) = ids.iter().find(|(n, _)| *n == leader).and_then(|(_, id)| *id) {
+            if let Some(id) = ids
+                .iter()
+                .find(|(n, _)| *n == leader)
+                .and_then(|(_, id)| *id)
+            {
                 sim.set_speed(id, lr.speed_mps)?;
             }
             sim.step();
@@ -131,27 +195,51 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
             let Some(fr) = first_row(name) else { continue };
             if fr.step != lr.step {
                 if fr.step < first_step {
-                    return Err(err(format!("{name} starts at step {} before the leader's first row", fr.step)));
+                    return Err(err(format!(
+                        "{name} starts at step {} before the leader's first row",
+                        fr.step
+                    )));
                 }
                 continue;
             }
-            let control = if *name == leader { Control::Speed } else { Control::Model };
-            let placed = sim.add_vehicle(VehicleSpec { lane: 0, pos: fr.pos_m, speed: fr.speed_mps, control, speed_factor: Some(1.0) });
+            let control = if *name == leader {
+                Control::Speed
+            } else {
+                Control::Model
+            };
+            let placed = sim.add_vehicle(VehicleSpec {
+                lane: 0,
+                pos: fr.pos_m,
+                speed: fr.speed_mps,
+                control,
+                speed_factor: Some(1.0),
+            });
             *id = Some(placed.map_err(|e| err(format!("{name}: {e}")))?);
         }
         for (name, id) in &ids {
             let Some(id) = *id else { continue };
             let st = sim.vehicle(id)?;
             let fresh = first_row(name).is_some_and(|fr| fr.step == lr.step);
-            let accel = if fresh { first_row(name).map_or(0.0, |fr| fr.accel_mps2) } else { st.accel };
+            let accel = if fresh {
+                first_row(name).map_or(0.0, |fr| fr.accel_mps2)
+            } else {
+                st.accel
+            };
             let gap = if *name == leader {
                 None
             } else {
                 let n = sim.neighbours(id)?;
-                Some(if n.own.leader.is_present() { n.own.leader.gap - cfg.traffic.min_gap } else { f64::NAN })
+                Some(if n.own.leader.is_present() {
+                    n.own.leader.gap - cfg.traffic.min_gap
+                } else {
+                    f64::NAN
+                })
             };
             if gap.is_some_and(f64::is_nan) {
-                return Err(err(format!("{name} has no vehicle ahead within sensing range at step {}", lr.step)));
+                return Err(err(format!(
+                    "{name} has no vehicle ahead within sensing range at step {}",
+                    lr.step
+                )));
             }
             out.push(PlatoonRow {
                 step: lr.step,

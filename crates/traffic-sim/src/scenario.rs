@@ -48,7 +48,10 @@ impl Default for ScenarioConfig {
             ego_lane: 0,
             ego_position: 50.0,
             ego_speed: 13.89,
-            leader: Some(LeaderStart { gap: 30.0, speed: 12.89 }),
+            leader: Some(LeaderStart {
+                gap: 30.0,
+                speed: 12.89,
+            }),
             clearance: 15.0,
             time_limit: 120.0,
         }
@@ -60,15 +63,26 @@ impl ScenarioConfig {
     pub fn validate(&self, sim: &SimConfig) -> Result<()> {
         check_range("scenario.warm_up", self.warm_up, 0.0, 1e5)?;
         if self.ego_lane >= sim.road.lanes {
-            return Err(SimError::UnknownLane { lane: self.ego_lane, lanes: sim.road.lanes });
+            return Err(SimError::UnknownLane {
+                lane: self.ego_lane,
+                lanes: sim.road.lanes,
+            });
         }
-        check_range("scenario.ego_position", self.ego_position, sim.ego.length, sim.road.length)?;
+        check_range(
+            "scenario.ego_position",
+            self.ego_position,
+            sim.ego.length,
+            sim.road.length,
+        )?;
         check_range("scenario.ego_speed", self.ego_speed, 0.0, 1e3)?;
         if let Some(l) = self.leader {
             check_range("scenario.leader.gap", l.gap, 0.0, sim.road.length)?;
             check_positive("scenario.leader.speed", l.speed)?;
             if self.ego_position + l.gap + sim.traffic.length > sim.road.length {
-                return Err(invalid("scenario.leader.gap", "the leader would start beyond the road end"));
+                return Err(invalid(
+                    "scenario.leader.gap",
+                    "the leader would start beyond the road end",
+                ));
             }
         }
         check_range("scenario.clearance", self.clearance, 0.0, 1e4)?;
@@ -120,7 +134,14 @@ impl EgoEpisode {
     pub fn new(sim: SimConfig, scenario: ScenarioConfig, seed: u64) -> Result<Self> {
         scenario.validate(&sim)?;
         let sim = Simulation::new(sim, seed)?;
-        let mut ep = Self { sim, scenario, ego: 0, start_step: 0, status: EpisodeStatus::Running, seed };
+        let mut ep = Self {
+            sim,
+            scenario,
+            ego: 0,
+            start_step: 0,
+            status: EpisodeStatus::Running,
+            seed,
+        };
         ep.reset(seed)?;
         Ok(ep)
     }
@@ -140,7 +161,11 @@ impl EgoEpisode {
             Some(l) => sc.ego_position + l.gap + cfg.traffic.length,
             None => sc.ego_position,
         };
-        self.sim.clear_region(sc.ego_lane, ego_rear - sc.clearance, ahead + sc.clearance + cfg.traffic.length)?;
+        self.sim.clear_region(
+            sc.ego_lane,
+            ego_rear - sc.clearance,
+            ahead + sc.clearance + cfg.traffic.length,
+        )?;
         self.ego = self.sim.add_vehicle(VehicleSpec {
             lane: sc.ego_lane,
             pos: sc.ego_position,
@@ -174,7 +199,8 @@ impl EgoEpisode {
         }
         self.sim.step();
         let ego = self.sim.vehicle(self.ego)?;
-        self.status = if let Some(c) = self.sim.collisions().iter().find(|c| c.vehicle == self.ego) {
+        self.status = if let Some(c) = self.sim.collisions().iter().find(|c| c.vehicle == self.ego)
+        {
             EpisodeStatus::Collision(*c)
         } else if ego.pos >= self.sim.config().road.length {
             EpisodeStatus::ReachedEnd

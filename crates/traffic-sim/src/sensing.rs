@@ -26,7 +26,11 @@ impl Neighbour {
     }
 
     pub(crate) fn absent(range: f64, own_speed: f64) -> Self {
-        Self { id: None, gap: range, speed: own_speed }
+        Self {
+            id: None,
+            gap: range,
+            speed: own_speed,
+        }
     }
 }
 

@@ -187,7 +187,9 @@ impl Simulation {
         let lc_every = ((cfg.lane_change.interval / cfg.dt).round() as u64).max(1);
         Ok(Self {
             model,
-            lanes: (0..cfg.road.lanes).map(|_| Vec::with_capacity(per_lane)).collect(),
+            lanes: (0..cfg.road.lanes)
+                .map(|_| Vec::with_capacity(per_lane))
+                .collect(),
             pending: VecDeque::with_capacity(cfg.flow.max_pending + 1),
             flow_rng: StdRng::seed_from_u64(seed),
             dawdle_rng: StdRng::seed_from_u64(derive_seed(seed)),
@@ -267,7 +269,10 @@ impl Simulation {
 
     fn check_lane(&self, lane: usize) -> Result<()> {
         if lane >= self.lanes.len() {
-            return Err(SimError::UnknownLane { lane, lanes: self.lanes.len() });
+            return Err(SimError::UnknownLane {
+                lane,
+                lanes: self.lanes.len(),
+            });
         }
         Ok(())
     }
@@ -331,11 +336,18 @@ impl Simulation {
             )));
         }
         if !spec.speed.is_finite() || spec.speed < 0.0 {
-            return Err(SimError::Placement(format!("speed {} must be finite and >= 0", spec.speed)));
+            return Err(SimError::Placement(format!(
+                "speed {} must be finite and >= 0",
+                spec.speed
+            )));
         }
         let factor = match (spec.speed_factor, spec.control) {
             (Some(f), _) if f.is_finite() && f > 0.0 => f,
-            (Some(f), _) => return Err(SimError::Placement(format!("speed factor {f} must be finite and > 0"))),
+            (Some(f), _) => {
+                return Err(SimError::Placement(format!(
+                    "speed factor {f} must be finite and > 0"
+                )));
+            }
             (None, Control::Model) => self.draw_speed_factor(),
             (None, _) => 1.0,
         };
@@ -349,7 +361,14 @@ impl Simulation {
                 spec.lane, spec.pos
             )));
         }
-        let id = self.push_vehicle(spec.lane, spec.pos, spec.speed, length, factor, spec.control);
+        let id = self.push_vehicle(
+            spec.lane,
+            spec.pos,
+            spec.speed,
+            length,
+            factor,
+            spec.control,
+        );
         Ok(id)
     }
 
@@ -360,7 +379,15 @@ impl Simulation {
             .clamp(vt.speed_factor_min, vt.speed_factor_max)
     }
 
-    fn push_vehicle(&mut self, lane: usize, pos: f64, speed: f64, length: f64, factor: f64, control: Control) -> VehicleId {
+    fn push_vehicle(
+        &mut self,
+        lane: usize,
+        pos: f64,
+        speed: f64,
+        length: f64,
+        factor: f64,
+        control: Control,
+    ) -> VehicleId {
         let id = self.next_id;
         self.next_id += 1;
         let (max_speed, decel) = match control {
@@ -380,7 +407,11 @@ impl Simulation {
             max_speed,
             decel,
             control,
-            command: if control == Control::Speed { speed } else { 0.0 },
+            command: if control == Control::Speed {
+                speed
+            } else {
+                0.0
+            },
             next_speed: speed,
             lane_request: None,
         };
@@ -420,7 +451,11 @@ impl Simulation {
     /// clipped to `[ego.a_min, ego.a_max]`. Returns the clipped value.
     pub fn set_acceleration(&mut self, id: VehicleId, accel: f64) -> Result<f64> {
         if !accel.is_finite() {
-            return Err(SimError::NonFiniteCommand { what: "acceleration", value: accel, vehicle: id });
+            return Err(SimError::NonFiniteCommand {
+                what: "acceleration",
+                value: accel,
+                vehicle: id,
+            });
         }
         let (lo, hi) = (self.cfg.ego.a_min, self.cfg.ego.a_max);
         let v = self.external_mut(id)?;
@@ -434,7 +469,11 @@ impl Simulation {
     /// [`Control::Speed`]).
     pub fn set_speed(&mut self, id: VehicleId, speed: f64) -> Result<()> {
         if !speed.is_finite() {
-            return Err(SimError::NonFiniteCommand { what: "speed", value: speed, vehicle: id });
+            return Err(SimError::NonFiniteCommand {
+                what: "speed",
+                value: speed,
+                vehicle: id,
+            });
         }
         let v = self.external_mut(id)?;
         v.control = Control::Speed;
@@ -448,14 +487,20 @@ impl Simulation {
         self.check_lane(lane)?;
         let (l, _) = self.locate(id)?;
         if lane.abs_diff(l) != 1 {
-            return Err(SimError::Placement(format!("lane {lane} is not adjacent to lane {l}")));
+            return Err(SimError::Placement(format!(
+                "lane {lane} is not adjacent to lane {l}"
+            )));
         }
         self.external_mut(id)?.lane_request = Some(lane);
         Ok(())
     }
 
     fn leader_info(&self, leader: &Vehicle, follower_pos: f64) -> LeaderInfo {
-        LeaderInfo { gap: leader.rear() - follower_pos, speed: leader.speed, decel: leader.decel }
+        LeaderInfo {
+            gap: leader.rear() - follower_pos,
+            speed: leader.speed,
+            decel: leader.decel,
+        }
     }
 
     /// Advances the simulation by one step: plan every speed from the current snapshot, move,
@@ -504,18 +549,27 @@ impl Simulation {
             for v in lane.iter_mut() {
                 v.next_speed = match v.control {
                     Control::Model => {
-                        let random = if stochastic { self.dawdle_rng.random::<f64>() } else { 0.0 };
+                        let random = if stochastic {
+                            self.dawdle_rng.random::<f64>()
+                        } else {
+                            0.0
+                        };
                         let l = leader.map(|mut l| {
                             l.gap -= v.pos;
                             l
                         });
-                        self.model.next_speed(v.speed, v.max_speed, l.as_ref(), dt, random)
+                        self.model
+                            .next_speed(v.speed, v.max_speed, l.as_ref(), dt, random)
                     }
                     Control::Acceleration => (v.speed + v.command * dt).max(0.0),
                     Control::Speed => v.command.max(0.0),
                 };
                 // Stored with the leader's rear; the follower subtracts its own front.
-                leader = Some(LeaderInfo { gap: v.rear(), speed: v.speed, decel: v.decel });
+                leader = Some(LeaderInfo {
+                    gap: v.rear(),
+                    speed: v.speed,
+                    decel: v.decel,
+                });
             }
         }
     }
@@ -524,7 +578,11 @@ impl Simulation {
     fn detect_collisions(&mut self) {
         let time = self.time();
         let mut record = |c: Collision| {
-            if !self.collisions.iter().any(|o| o.vehicle == c.vehicle && o.other == c.other) {
+            if !self
+                .collisions
+                .iter()
+                .any(|o| o.vehicle == c.vehicle && o.other == c.other)
+            {
                 self.collisions.push(c);
             }
         };
@@ -537,13 +595,27 @@ impl Simulation {
                     let ahead = &lane[i - 1];
                     let gap = ahead.rear() - v.pos;
                     if gap < 0.0 {
-                        record(Collision { time, vehicle: v.id, other: ahead.id, side: CollisionSide::Leader, gap, lane: l });
+                        record(Collision {
+                            time,
+                            vehicle: v.id,
+                            other: ahead.id,
+                            side: CollisionSide::Leader,
+                            gap,
+                            lane: l,
+                        });
                     }
                 }
                 if let Some(behind) = lane.get(i + 1) {
                     let gap = v.rear() - behind.pos;
                     if gap < 0.0 {
-                        record(Collision { time, vehicle: v.id, other: behind.id, side: CollisionSide::Follower, gap, lane: l });
+                        record(Collision {
+                            time,
+                            vehicle: v.id,
+                            other: behind.id,
+                            side: CollisionSide::Follower,
+                            gap,
+                            lane: l,
+                        });
                     }
                 }
             }
@@ -580,7 +652,8 @@ impl Simulation {
     /// The model's view of a follower at `pos` behind `leader` (or free).
     fn accel_behind(&self, speed: f64, max_speed: f64, pos: f64, leader: Option<&Vehicle>) -> f64 {
         let info = leader.map(|l| self.leader_info(l, pos));
-        self.model.acceleration(speed, max_speed, info.as_ref(), self.cfg.dt)
+        self.model
+            .acceleration(speed, max_speed, info.as_ref(), self.cfg.dt)
     }
 
     fn traffic_lane_changes(&mut self) {
@@ -595,7 +668,11 @@ impl Simulation {
                     i += 1;
                     continue;
                 }
-                let leader = if i > 0 { Some(&self.lanes[l][i - 1]) } else { None };
+                let leader = if i > 0 {
+                    Some(&self.lanes[l][i - 1])
+                } else {
+                    None
+                };
                 let old_follower = self.lanes[l].get(i + 1);
                 let changer_now = self.accel_behind(v.speed, v.max_speed, v.pos, leader);
                 let (of_now, of_after) = match old_follower {
@@ -606,7 +683,13 @@ impl Simulation {
                     None => (0.0, 0.0),
                 };
                 let mut best: Option<(f64, usize)> = None;
-                for target in [l.checked_sub(1), (l + 1 < self.lanes.len()).then_some(l + 1)].into_iter().flatten() {
+                for target in [
+                    l.checked_sub(1),
+                    (l + 1 < self.lanes.len()).then_some(l + 1),
+                ]
+                .into_iter()
+                .flatten()
+                {
                     let lane = &self.lanes[target];
                     let idx = lane.partition_point(|o| o.pos > v.pos);
                     let new_leader = if idx > 0 { Some(&lane[idx - 1]) } else { None };
@@ -663,19 +746,39 @@ impl Simulation {
         }
         let length = self.cfg.traffic.length;
         while let Some(&next) = self.pending.front() {
-            let max_speed = (self.cfg.road.speed_limit * next.speed_factor).min(self.cfg.traffic.max_speed);
+            let max_speed =
+                (self.cfg.road.speed_limit * next.speed_factor).min(self.cfg.traffic.max_speed);
             // Inserted with its rear at the road start (SUMO's departPos="base").
-            let leader = self.lanes[next.lane].last().map(|l| self.leader_info(l, length));
-            let Some(speed) = self.model.insertion_speed(max_speed, leader.as_ref(), self.cfg.dt) else {
+            let leader = self.lanes[next.lane]
+                .last()
+                .map(|l| self.leader_info(l, length));
+            let Some(speed) = self
+                .model
+                .insertion_speed(max_speed, leader.as_ref(), self.cfg.dt)
+            else {
                 break;
             };
             self.pending.pop_front();
-            self.push_vehicle(next.lane, length, speed, length, next.speed_factor, Control::Model);
+            self.push_vehicle(
+                next.lane,
+                length,
+                speed,
+                length,
+                next.speed_factor,
+                Control::Model,
+            );
             self.stats.inserted += 1;
         }
     }
 
-    fn lane_neighbours(&self, lane: usize, pos: f64, rear: f64, own_speed: f64, own_idx: Option<usize>) -> LaneNeighbours {
+    fn lane_neighbours(
+        &self,
+        lane: usize,
+        pos: f64,
+        rear: f64,
+        own_speed: f64,
+        own_idx: Option<usize>,
+    ) -> LaneNeighbours {
         let range = self.cfg.sensing_range;
         let vs = &self.lanes[lane];
         let (lead_idx, follow_idx) = match own_idx {
@@ -686,14 +789,26 @@ impl Simulation {
             }
         };
         let leader = match lead_idx.map(|i| &vs[i]) {
-            Some(l) if l.rear() - pos <= range => Neighbour { id: Some(l.id), gap: l.rear() - pos, speed: l.speed },
+            Some(l) if l.rear() - pos <= range => Neighbour {
+                id: Some(l.id),
+                gap: l.rear() - pos,
+                speed: l.speed,
+            },
             _ => Neighbour::absent(range, own_speed),
         };
         let follower = match vs.get(follow_idx) {
-            Some(f) if rear - f.pos <= range => Neighbour { id: Some(f.id), gap: rear - f.pos, speed: f.speed },
+            Some(f) if rear - f.pos <= range => Neighbour {
+                id: Some(f.id),
+                gap: rear - f.pos,
+                speed: f.speed,
+            },
             _ => Neighbour::absent(range, own_speed),
         };
-        LaneNeighbours { lane, leader, follower }
+        LaneNeighbours {
+            lane,
+            leader,
+            follower,
+        }
     }
 
     /// Leader and follower of vehicle `id` in its own lane and in each adjacent lane.
@@ -701,8 +816,11 @@ impl Simulation {
         let (l, i) = self.locate(id)?;
         let v = &self.lanes[l][i];
         let own = self.lane_neighbours(l, v.pos, v.rear(), v.speed, Some(i));
-        let right = l.checked_sub(1).map(|r| self.lane_neighbours(r, v.pos, v.rear(), v.speed, None));
-        let left = (l + 1 < self.lanes.len()).then(|| self.lane_neighbours(l + 1, v.pos, v.rear(), v.speed, None));
+        let right = l
+            .checked_sub(1)
+            .map(|r| self.lane_neighbours(r, v.pos, v.rear(), v.speed, None));
+        let left = (l + 1 < self.lanes.len())
+            .then(|| self.lane_neighbours(l + 1, v.pos, v.rear(), v.speed, None));
         Ok(Neighbours { own, left, right })
     }
 

@@ -27,7 +27,9 @@ fn run(seed: u64) -> Vec<(u64, f64, f64, usize)> {
 }
 
 fn bits(t: &[(u64, f64, f64, usize)]) -> Vec<(u64, u64, u64, usize)> {
-    t.iter().map(|&(i, x, v, l)| (i, x.to_bits(), v.to_bits(), l)).collect()
+    t.iter()
+        .map(|&(i, x, v, l)| (i, x.to_bits(), v.to_bits(), l))
+        .collect()
 }
 
 #[test]

@@ -8,7 +8,10 @@ use std::fs::File;
 use traffic_sim::platoon::{PlatoonRow, read_rows, replay};
 
 fn reference() -> Vec<PlatoonRow> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sumo_krauss_platoon.csv");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/sumo_krauss_platoon.csv"
+    );
     read_rows(File::open(path).expect("reference CSV is committed")).expect("reference CSV parses")
 }
 
@@ -37,13 +40,19 @@ fn krauss_reproduces_sumo_platoon_within_1e_6() {
     assert_eq!(out.len(), reference.len());
     let (mut max_dx, mut max_dv, mut max_dg) = (0.0f64, 0.0f64, 0.0f64);
     for (got, want) in out.iter().zip(&reference) {
-        assert_eq!((got.step, got.vehicle.as_str()), (want.step, want.vehicle.as_str()));
+        assert_eq!(
+            (got.step, got.vehicle.as_str()),
+            (want.step, want.vehicle.as_str())
+        );
         max_dx = max_dx.max((got.pos_m - want.pos_m).abs());
         max_dv = max_dv.max((got.speed_mps - want.speed_mps).abs());
         if let (Some(g), Some(w)) = (got.gap_to_leader_m, want.gap_to_leader_m) {
             max_dg = max_dg.max((g - w).abs());
         }
-        assert_eq!(got.gap_to_leader_m.is_some(), want.gap_to_leader_m.is_some());
+        assert_eq!(
+            got.gap_to_leader_m.is_some(),
+            want.gap_to_leader_m.is_some()
+        );
     }
     assert!(max_dx < 1e-6, "max position error {max_dx}");
     assert!(max_dv < 1e-6, "max speed error {max_dv}");

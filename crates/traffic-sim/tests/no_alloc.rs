@@ -27,7 +27,13 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn steady_state_steps_and_resets_do_not_allocate() {
-    let cfg = SimConfig { flow: FlowConfig { rate: 0.20, ..FlowConfig::default() }, ..SimConfig::default() };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 0.20,
+            ..FlowConfig::default()
+        },
+        ..SimConfig::default()
+    };
     let mut ep = EgoEpisode::new(cfg, ScenarioConfig::default(), 9).unwrap();
     let run = |ep: &mut EgoEpisode, steps: usize| {
         let mut sum = 0.0;
@@ -36,7 +42,11 @@ fn steady_state_steps_and_resets_do_not_allocate() {
             sum += n.own.leader.gap + n.left.map_or(0.0, |l| l.leader.gap + l.follower.gap);
             let lane = ep.ego().unwrap().lane;
             let a = if n.own.leader.gap < 20.0 { -2.0 } else { 0.5 };
-            if ep.step(a, (k % 200 == 100).then_some(1 - lane)).unwrap().is_over() {
+            if ep
+                .step(a, (k % 200 == 100).then_some(1 - lane))
+                .unwrap()
+                .is_over()
+            {
                 ep.reset(k as u64).unwrap();
             }
         }
@@ -47,5 +57,9 @@ fn steady_state_steps_and_resets_do_not_allocate() {
     let s = run(&mut ep, 20_000);
     let after = ALLOCS.load(Ordering::Relaxed);
     assert!(s.is_finite());
-    assert_eq!(after - before, 0, "allocations in 20,000 steady-state steps");
+    assert_eq!(
+        after - before,
+        0,
+        "allocations in 20,000 steady-state steps"
+    );
 }

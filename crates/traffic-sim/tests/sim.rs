@@ -1,25 +1,47 @@
 //! Behaviour of the simulator against hand-derived expectations.
 
 use traffic_sim::{
-    CollisionSide, Control, EgoEpisode, EpisodeStatus, FlowConfig, LaneChangeConfig, RoadConfig, ScenarioConfig,
-    SimConfig, SimError, Simulation, VehicleSpec, VehicleType,
+    CollisionSide, Control, EgoEpisode, EpisodeStatus, FlowConfig, LaneChangeConfig, RoadConfig,
+    ScenarioConfig, SimConfig, SimError, Simulation, VehicleSpec, VehicleType,
 };
 
 fn quiet(lanes: usize) -> SimConfig {
     SimConfig {
-        road: RoadConfig { lanes, ..RoadConfig::default() },
-        flow: FlowConfig { rate: 0.0, ..FlowConfig::default() },
-        traffic: VehicleType { sigma: 0.0, speed_factor_dev: 0.0, ..VehicleType::default() },
+        road: RoadConfig {
+            lanes,
+            ..RoadConfig::default()
+        },
+        flow: FlowConfig {
+            rate: 0.0,
+            ..FlowConfig::default()
+        },
+        traffic: VehicleType {
+            sigma: 0.0,
+            speed_factor_dev: 0.0,
+            ..VehicleType::default()
+        },
         ..SimConfig::default()
     }
 }
 
 fn ext(lane: usize, pos: f64, speed: f64) -> VehicleSpec {
-    VehicleSpec { lane, pos, speed, control: Control::Acceleration, speed_factor: None }
+    VehicleSpec {
+        lane,
+        pos,
+        speed,
+        control: Control::Acceleration,
+        speed_factor: None,
+    }
 }
 
 fn car(lane: usize, pos: f64, speed: f64) -> VehicleSpec {
-    VehicleSpec { lane, pos, speed, control: Control::Model, speed_factor: Some(1.0) }
+    VehicleSpec {
+        lane,
+        pos,
+        speed,
+        control: Control::Model,
+        speed_factor: Some(1.0),
+    }
 }
 
 #[test]
@@ -71,15 +93,38 @@ fn gaps_are_bumper_to_bumper_and_absent_neighbours_follow_the_convention() {
     assert!(n.right.is_none());
     // A leader beyond the sensing range is absent too.
     let far = sim.add_vehicle(car(1, 400.0, 12.0)).unwrap();
-    assert!(!sim.neighbours(ego).unwrap().left.unwrap().leader.is_present());
-    assert!(sim.neighbours(far).unwrap().right.unwrap().follower.is_present() == false);
+    assert!(
+        !sim.neighbours(ego)
+            .unwrap()
+            .left
+            .unwrap()
+            .leader
+            .is_present()
+    );
+    assert!(
+        sim.neighbours(far)
+            .unwrap()
+            .right
+            .unwrap()
+            .follower
+            .is_present()
+            == false
+    );
 }
 
 #[test]
 fn ego_running_into_a_standing_car_is_a_collision_with_time_and_other() {
     let mut sim = Simulation::new(quiet(1), 1).unwrap();
     let ego = sim.add_vehicle(ext(0, 100.0, 10.0)).unwrap();
-    let wall = sim.add_vehicle(VehicleSpec { lane: 0, pos: 108.0, speed: 0.0, control: Control::Speed, speed_factor: None }).unwrap();
+    let wall = sim
+        .add_vehicle(VehicleSpec {
+            lane: 0,
+            pos: 108.0,
+            speed: 0.0,
+            control: Control::Speed,
+            speed_factor: None,
+        })
+        .unwrap();
     sim.set_acceleration(ego, 0.0).unwrap();
     // Gap 3 m at 1 m per step: still 2, 1, 0 (touching is not a collision), then -1 at t = 0.4 s.
     for _ in 0..3 {
@@ -90,7 +135,10 @@ fn ego_running_into_a_standing_car_is_a_collision_with_time_and_other() {
     // Both are externally driven, so each reports the other.
     assert_eq!(sim.collisions().len(), 2);
     let c = *sim.collisions().iter().find(|c| c.vehicle == ego).unwrap();
-    assert_eq!((c.vehicle, c.other, c.side), (ego, wall, CollisionSide::Leader));
+    assert_eq!(
+        (c.vehicle, c.other, c.side),
+        (ego, wall, CollisionSide::Leader)
+    );
     assert!((c.time - 0.4).abs() < 1e-12);
     assert!((c.gap + 1.0).abs() < 1e-9);
 }
@@ -106,7 +154,10 @@ fn changing_into_a_too_small_gap_collides_at_once() {
     sim.step();
     assert_eq!(sim.vehicle(ego).unwrap().lane, 1);
     let c = sim.collisions()[0];
-    assert_eq!((c.other, c.side, c.lane), (side, CollisionSide::Follower, 1));
+    assert_eq!(
+        (c.other, c.side, c.lane),
+        (side, CollisionSide::Follower, 1)
+    );
 }
 
 #[test]
@@ -125,16 +176,34 @@ fn followers_react_to_the_ego_like_to_anyone() {
     // Krauss creeps up to a standing leader and stops with the gap minus minGap just above 0.
     let n = sim.neighbours(ego).unwrap();
     assert_eq!(n.own.follower.id, Some(f));
-    assert!(n.own.follower.gap >= 2.5 && n.own.follower.gap < 3.0, "gap {}", n.own.follower.gap);
+    assert!(
+        n.own.follower.gap >= 2.5 && n.own.follower.gap < 3.0,
+        "gap {}",
+        n.own.follower.gap
+    );
     assert!(sim.vehicle(f).unwrap().speed < 0.1);
 }
 
 #[test]
 fn blocked_insertion_waits_and_resumes() {
-    let cfg = SimConfig { flow: FlowConfig { rate: 1.0, max_pending: 64 }, ..quiet(1) };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 1.0,
+            max_pending: 64,
+        },
+        ..quiet(1)
+    };
     let mut sim = Simulation::new(cfg, 3).unwrap();
     // A standing external car with its rear at 1 m blocks the start: 1 m < length + minGap.
-    let block = sim.add_vehicle(VehicleSpec { lane: 0, pos: 6.0, speed: 0.0, control: Control::Speed, speed_factor: None }).unwrap();
+    let block = sim
+        .add_vehicle(VehicleSpec {
+            lane: 0,
+            pos: 6.0,
+            speed: 0.0,
+            control: Control::Speed,
+            speed_factor: None,
+        })
+        .unwrap();
     for _ in 0..100 {
         sim.step();
     }
@@ -152,11 +221,27 @@ fn blocked_insertion_waits_and_resumes() {
 
 #[test]
 fn inserted_speed_is_safe_behind_a_slow_last_vehicle() {
-    let cfg = SimConfig { flow: FlowConfig { rate: 10.0, max_pending: 64 }, ..quiet(1) };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 10.0,
+            max_pending: 64,
+        },
+        ..quiet(1)
+    };
     let mut sim = Simulation::new(cfg, 4).unwrap();
-    sim.add_vehicle(VehicleSpec { lane: 0, pos: 25.0, speed: 2.0, control: Control::Speed, speed_factor: None }).unwrap();
+    sim.add_vehicle(VehicleSpec {
+        lane: 0,
+        pos: 25.0,
+        speed: 2.0,
+        control: Control::Speed,
+        speed_factor: None,
+    })
+    .unwrap();
     sim.step();
-    let inserted: Vec<_> = sim.vehicles().filter(|v| v.control == Control::Model).collect();
+    let inserted: Vec<_> = sim
+        .vehicles()
+        .filter(|v| v.control == Control::Model)
+        .collect();
     assert_eq!(inserted.len(), 1);
     let v = inserted[0];
     // Krauss' safe speed for a net gap of 19.9 - 5 - 2.5 = 12.4 m behind a 2 m/s leader (brake gap
@@ -167,7 +252,13 @@ fn inserted_speed_is_safe_behind_a_slow_last_vehicle() {
 #[test]
 fn flow_rate_matches_probability_per_step() {
     // 0.2 veh/s for 2000 s: 400 expected, binomial sd about 19.9; allow 4 sd.
-    let cfg = SimConfig { flow: FlowConfig { rate: 0.2, max_pending: 64 }, ..SimConfig::default() };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 0.2,
+            max_pending: 64,
+        },
+        ..SimConfig::default()
+    };
     let mut sim = Simulation::new(cfg, 11).unwrap();
     for _ in 0..20_000 {
         sim.step();
@@ -179,7 +270,13 @@ fn flow_rate_matches_probability_per_step() {
 
 #[test]
 fn speed_factor_is_normal_1_0_1() {
-    let cfg = SimConfig { flow: FlowConfig { rate: 10.0, max_pending: 10_000 }, ..SimConfig::default() };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 10.0,
+            max_pending: 10_000,
+        },
+        ..SimConfig::default()
+    };
     let mut sim = Simulation::new(cfg, 5).unwrap();
     let mut xs = Vec::new();
     for lane in 0..2 {
@@ -188,7 +285,11 @@ fn speed_factor_is_normal_1_0_1() {
     }
     for _ in 0..3000 {
         sim.step();
-        xs.extend(sim.vehicles().filter(|v| v.pos < 6.0).map(|v| v.max_speed / 13.89));
+        xs.extend(
+            sim.vehicles()
+                .filter(|v| v.pos < 6.0)
+                .map(|v| v.max_speed / 13.89),
+        );
     }
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
@@ -201,10 +302,23 @@ fn speed_factor_is_normal_1_0_1() {
 #[test]
 fn mobil_overtakes_a_slow_leader_and_can_be_switched_off() {
     for enabled in [true, false] {
-        let cfg = SimConfig { lane_change: LaneChangeConfig { enabled, ..LaneChangeConfig::default() }, ..quiet(2) };
+        let cfg = SimConfig {
+            lane_change: LaneChangeConfig {
+                enabled,
+                ..LaneChangeConfig::default()
+            },
+            ..quiet(2)
+        };
         let mut sim = Simulation::new(cfg, 1).unwrap();
         // A car at 8 m/s (factor 8/13.89) and a faster one 20 m behind it at 13.89 m/s.
-        sim.add_vehicle(VehicleSpec { lane: 0, pos: 200.0, speed: 8.0, control: Control::Model, speed_factor: Some(8.0 / 13.89) }).unwrap();
+        sim.add_vehicle(VehicleSpec {
+            lane: 0,
+            pos: 200.0,
+            speed: 8.0,
+            control: Control::Model,
+            speed_factor: Some(8.0 / 13.89),
+        })
+        .unwrap();
         let fast = sim.add_vehicle(car(0, 175.0, 13.89)).unwrap();
         for _ in 0..30 {
             sim.step();
@@ -232,12 +346,54 @@ fn invalid_configs_name_the_field() {
         other => panic!("expected InvalidConfig, got {:?}", other.err()),
     };
     let d = SimConfig::default();
-    assert_eq!(field(SimConfig { flow: FlowConfig { rate: -0.1, ..d.flow }, ..d }), "flow.rate");
-    assert_eq!(field(SimConfig { road: RoadConfig { length: 0.0, ..d.road }, ..d }), "road.length");
-    assert_eq!(field(SimConfig { road: RoadConfig { lanes: 0, ..d.road }, ..d }), "road.lanes");
-    assert_eq!(field(SimConfig { ego: traffic_sim::EgoConfig { a_min: 3.0, ..d.ego }, ..d }), "ego.a_min");
+    assert_eq!(
+        field(SimConfig {
+            flow: FlowConfig {
+                rate: -0.1,
+                ..d.flow
+            },
+            ..d
+        }),
+        "flow.rate"
+    );
+    assert_eq!(
+        field(SimConfig {
+            road: RoadConfig {
+                length: 0.0,
+                ..d.road
+            },
+            ..d
+        }),
+        "road.length"
+    );
+    assert_eq!(
+        field(SimConfig {
+            road: RoadConfig { lanes: 0, ..d.road },
+            ..d
+        }),
+        "road.lanes"
+    );
+    assert_eq!(
+        field(SimConfig {
+            ego: traffic_sim::EgoConfig {
+                a_min: 3.0,
+                ..d.ego
+            },
+            ..d
+        }),
+        "ego.a_min"
+    );
     assert_eq!(field(SimConfig { dt: f64::NAN, ..d }), "dt");
-    assert_eq!(field(SimConfig { traffic: VehicleType { sigma: 1.5, ..d.traffic }, ..d }), "traffic.sigma");
+    assert_eq!(
+        field(SimConfig {
+            traffic: VehicleType {
+                sigma: 1.5,
+                ..d.traffic
+            },
+            ..d
+        }),
+        "traffic.sigma"
+    );
 }
 
 #[test]
@@ -245,12 +401,30 @@ fn bad_commands_are_typed_errors() {
     let mut sim = Simulation::new(quiet(2), 1).unwrap();
     let ego = sim.add_vehicle(ext(0, 100.0, 10.0)).unwrap();
     let other = sim.add_vehicle(car(0, 150.0, 10.0)).unwrap();
-    assert!(matches!(sim.set_acceleration(ego, f64::NAN), Err(SimError::NonFiniteCommand { .. })));
-    assert!(matches!(sim.request_lane_change(ego, 5), Err(SimError::UnknownLane { lane: 5, lanes: 2 })));
-    assert!(matches!(sim.set_acceleration(other, 1.0), Err(SimError::NotExternallyControlled(_))));
-    assert!(matches!(sim.set_acceleration(999, 1.0), Err(SimError::UnknownVehicle(999))));
-    assert!(matches!(sim.add_vehicle(ext(7, 10.0, 1.0)), Err(SimError::UnknownLane { .. })));
-    assert!(matches!(sim.add_vehicle(ext(0, 102.0, 1.0)), Err(SimError::Placement(_))));
+    assert!(matches!(
+        sim.set_acceleration(ego, f64::NAN),
+        Err(SimError::NonFiniteCommand { .. })
+    ));
+    assert!(matches!(
+        sim.request_lane_change(ego, 5),
+        Err(SimError::UnknownLane { lane: 5, lanes: 2 })
+    ));
+    assert!(matches!(
+        sim.set_acceleration(other, 1.0),
+        Err(SimError::NotExternallyControlled(_))
+    ));
+    assert!(matches!(
+        sim.set_acceleration(999, 1.0),
+        Err(SimError::UnknownVehicle(999))
+    ));
+    assert!(matches!(
+        sim.add_vehicle(ext(7, 10.0, 1.0)),
+        Err(SimError::UnknownLane { .. })
+    ));
+    assert!(matches!(
+        sim.add_vehicle(ext(0, 102.0, 1.0)),
+        Err(SimError::Placement(_))
+    ));
 }
 
 #[test]
@@ -267,8 +441,17 @@ fn typical_start_places_ego_and_slower_leader() {
 
 #[test]
 fn episode_ends_at_road_end_and_refuses_more_steps() {
-    let sc = ScenarioConfig { leader: None, ..ScenarioConfig::default() };
-    let cfg = SimConfig { flow: FlowConfig { rate: 0.0, ..FlowConfig::default() }, ..SimConfig::default() };
+    let sc = ScenarioConfig {
+        leader: None,
+        ..ScenarioConfig::default()
+    };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 0.0,
+            ..FlowConfig::default()
+        },
+        ..SimConfig::default()
+    };
     let mut ep = EgoEpisode::new(cfg, sc, 1).unwrap();
     let mut steps = 0;
     let status = loop {
@@ -286,7 +469,10 @@ fn episode_ends_at_road_end_and_refuses_more_steps() {
 
 #[test]
 fn time_limit_truncates() {
-    let sc = ScenarioConfig { time_limit: 5.0, ..ScenarioConfig::default() };
+    let sc = ScenarioConfig {
+        time_limit: 5.0,
+        ..ScenarioConfig::default()
+    };
     let mut ep = EgoEpisode::new(SimConfig::default(), sc, 2).unwrap();
     let mut n = 0;
     while !ep.step(-0.5, None).unwrap().is_over() {

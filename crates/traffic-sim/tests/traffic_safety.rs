@@ -5,8 +5,18 @@ use proptest::prelude::*;
 use traffic_sim::{EgoEpisode, FlowConfig, ScenarioConfig, SimConfig};
 
 fn check(seed: u64, rate: f64, steps: usize) -> Result<(), TestCaseError> {
-    let cfg = SimConfig { flow: FlowConfig { rate, ..FlowConfig::default() }, ..SimConfig::default() };
-    let sc = ScenarioConfig { warm_up: 40.0, time_limit: 1e4, ..ScenarioConfig::default() };
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate,
+            ..FlowConfig::default()
+        },
+        ..SimConfig::default()
+    };
+    let sc = ScenarioConfig {
+        warm_up: 40.0,
+        time_limit: 1e4,
+        ..ScenarioConfig::default()
+    };
     let mut ep = EgoEpisode::new(cfg, sc, seed).unwrap();
     if let Some(g) = ep.sim().min_traffic_gap() {
         prop_assert!(g >= 0.0, "seed {seed}: gap {g} after warm-up");
@@ -18,7 +28,10 @@ fn check(seed: u64, rate: f64, steps: usize) -> Result<(), TestCaseError> {
         let target = (k % 150 == 75).then_some(1 - lane);
         let status = ep.step(a, target).unwrap();
         if let Some(g) = ep.sim().min_traffic_gap() {
-            prop_assert!(g >= 0.0, "seed {seed} rate {rate} step {k}: traffic gap {g}");
+            prop_assert!(
+                g >= 0.0,
+                "seed {seed} rate {rate} step {k}: traffic gap {g}"
+            );
         }
         if status.is_over() {
             ep.reset(seed.wrapping_add(k as u64)).unwrap();

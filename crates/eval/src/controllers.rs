@@ -1,0 +1,327 @@
+//! The controllers compared, behind one trait: PASAC (from a checkpoint), TLACC-MPC, ACC only
+//! (the MPC on the current lane, never changing) and a rule-based lane changer (speed gain with
+//! gap checks, the same longitudinal MPC).
+
+use std::path::Path;
+
+use pasac::{Agent, Device, HybridAction};
+use tlacc_mpc::{LaneKind, LaneMpc, MpcError, State, Tlacc, TlaccConfig, fallback_accel};
+
+use crate::env::{Action, EnvConfig, OBS_DIM, ObsScale, Observation};
+use crate::error::{EvalError, Result, invalid};
+use crate::reward::RewardConfig;
+
+/// A lane-change controller: an observation in, a hybrid action out.
+pub trait Controller {
+    /// Short name used in tables (`pasac`, `tlacc`, `acc`, `rule`).
+    fn name(&self) -> &str;
+    /// Called at the start of every episode.
+    fn reset(&mut self) {}
+    /// The action for `obs`.
+    fn act(&mut self, obs: &Observation) -> Result<Action>;
+}
+
+/// The MPC settings the experiment uses: the paper's, except a horizon of 20 steps (2 s)
+/// instead of 5. With N = 5 (0.5 s) and absolute-value costs the MPC cannot see a gap closing:
+/// the gap term moves by centimetres within the horizon, so it drives at v_safe into the slower
+/// leader until the 5 m soft minimum gap bites, then brakes and, because releasing the brake
+/// costs jerk that the short horizon never earns back, keeps braking to a crawl (measured in
+/// closed loop: 3.2 m/s average speed over an episode). `--config` can set `horizon = 5` back.
+pub fn default_tlacc() -> TlaccConfig {
+    let mut c = TlaccConfig::default();
+    c.mpc.horizon = 20;
+    c
+}
+
+/// The controller names [`build`] knows.
+pub const CONTROLLER_NAMES: [&str; 4] = ["pasac", "tlacc", "acc", "rule"];
+
+/// Solves one lane, falling back to the crate's safe action when the solver fails.
+fn solve_or_fallback(mpc: &mut LaneMpc, x: &State) -> Result<f64> {
+    match mpc.solve(x) {
+        Ok(plan) => Ok(plan.first()),
+        Err(e @ MpcError::NonFiniteState { .. }) => Err(e.into()),
+        Err(e) => match e.fallback_accel() {
+            Some(a) => Ok(a),
+            None => Ok(fallback_accel(x, mpc.config())),
+        },
+    }
+}
+
+/// TLACC (Algorithm 2) on the reward's scale.
+pub struct TlaccController {
+    tlacc: Tlacc,
+    reward: RewardConfig,
+}
+
+impl TlaccController {
+    /// TLACC for the environment `env`, with `base`'s horizon, thresholds and solver options and
+    /// the reward's weights and scale.
+    pub fn new(env: &EnvConfig, base: &TlaccConfig) -> Result<Self> {
+        let cfg = env
+            .reward
+            .tlacc_config(base, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+        Ok(Self {
+            tlacc: Tlacc::new(&cfg)?,
+            reward: env.reward,
+        })
+    }
+}
+
+impl Controller for TlaccController {
+    fn name(&self) -> &str {
+        "tlacc"
+    }
+    fn act(&mut self, obs: &Observation) -> Result<Action> {
+        let (current, target) = obs.mpc_states(&self.reward);
+        let Some(target) = target else {
+            let accel = solve_or_fallback(self.tlacc.current_lane(), &current)?;
+            return Ok(Action {
+                accel,
+                change_lane: false,
+            });
+        };
+        match self.tlacc.decide(&current, &target) {
+            Ok(d) => Ok(Action {
+                accel: d.accel,
+                change_lane: d.change,
+            }),
+            Err(e @ MpcError::NonFiniteState { .. }) => Err(e.into()),
+            Err(e) => {
+                let accel = e
+                    .fallback_accel()
+                    .unwrap_or_else(|| fallback_accel(&current, &self.tlacc.config().mpc));
+                Ok(Action {
+                    accel,
+                    change_lane: false,
+                })
+            }
+        }
+    }
+}
+
+/// ACC only: the current-lane MPC, never changing lanes.
+pub struct AccController {
+    mpc: LaneMpc,
+    reward: RewardConfig,
+}
+
+impl AccController {
+    /// ACC for the environment `env`.
+    pub fn new(env: &EnvConfig, base: &TlaccConfig) -> Result<Self> {
+        let cfg =
+            env.reward
+                .mpc_config(&base.mpc, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+        Ok(Self {
+            mpc: LaneMpc::new(&cfg, LaneKind::Current)?,
+            reward: env.reward,
+        })
+    }
+}
+
+impl Controller for AccController {
+    fn name(&self) -> &str {
+        "acc"
+    }
+    fn act(&mut self, obs: &Observation) -> Result<Action> {
+        let (current, _) = obs.mpc_states(&self.reward);
+        Ok(Action {
+            accel: solve_or_fallback(&mut self.mpc, &current)?,
+            change_lane: false,
+        })
+    }
+}
+
+/// Settings of the rule-based lane changer.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct RuleConfig {
+    /// Change only when the target lane's expected speed beats the current one by this, m/s.
+    pub speed_gain: f64,
+    /// A leader farther than this does not limit the expected speed, m.
+    pub look_ahead: f64,
+    /// Minimum gap to the target lane's leader, m.
+    pub min_lead_gap: f64,
+    /// Minimum gap to the target lane's follower, m, plus `follower_headway` seconds of its
+    /// closing speed.
+    pub min_follow_gap: f64,
+    /// Headway on the target follower's closing speed, s.
+    pub follower_headway: f64,
+    /// No new change within this many seconds of the last one.
+    pub cooldown: f64,
+}
+
+impl Default for RuleConfig {
+    fn default() -> Self {
+        Self {
+            speed_gain: 1.0,
+            look_ahead: 60.0,
+            min_lead_gap: 10.0,
+            min_follow_gap: 10.0,
+            follower_headway: 2.0,
+            cooldown: 3.0,
+        }
+    }
+}
+
+/// A SUMO-like speed-gain lane changer: change when the target lane promises a higher speed and
+/// its gaps are safe; the longitudinal control is the same MPC as ACC (on the lane it ends in).
+pub struct RuleController {
+    current: LaneMpc,
+    target: LaneMpc,
+    reward: RewardConfig,
+    rule: RuleConfig,
+    v_safe: f64,
+    dt: f64,
+    since_change: f64,
+}
+
+impl RuleController {
+    /// The rule-based controller for `env`.
+    pub fn new(env: &EnvConfig, base: &TlaccConfig, rule: RuleConfig) -> Result<Self> {
+        let cfg =
+            env.reward
+                .mpc_config(&base.mpc, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+        Ok(Self {
+            current: LaneMpc::new(&cfg, LaneKind::Current)?,
+            target: LaneMpc::new(&cfg, LaneKind::Target)?,
+            reward: env.reward,
+            rule,
+            v_safe: env.reward.weights.v_safe,
+            dt: env.sim.dt,
+            since_change: f64::INFINITY,
+        })
+    }
+
+    fn expected_speed(&self, gap: f64, leader_speed: f64) -> f64 {
+        if gap < self.rule.look_ahead {
+            leader_speed.min(self.v_safe)
+        } else {
+            self.v_safe
+        }
+    }
+}
+
+impl Controller for RuleController {
+    fn name(&self) -> &str {
+        "rule"
+    }
+    fn reset(&mut self) {
+        self.since_change = f64::INFINITY;
+    }
+    fn act(&mut self, obs: &Observation) -> Result<Action> {
+        self.since_change += self.dt;
+        let (current, target) = obs.mpc_states(&self.reward);
+        let r = &self.rule;
+        let change = target.is_some()
+            && self.since_change >= r.cooldown
+            && self.expected_speed(obs.d_tp, obs.v_tp)
+                >= self.expected_speed(obs.d_p, obs.v_p) + r.speed_gain
+            && obs.d_tp >= r.min_lead_gap
+            && obs.d_tf >= r.min_follow_gap + r.follower_headway * (obs.v_tf - obs.v_ego).max(0.0);
+        let accel = match (change, target) {
+            (true, Some(t)) => {
+                self.since_change = 0.0;
+                solve_or_fallback(&mut self.target, &t)?
+            }
+            _ => solve_or_fallback(&mut self.current, &current)?,
+        };
+        Ok(Action {
+            accel,
+            change_lane: change,
+        })
+    }
+}
+
+/// A trained PASAC policy acting deterministically (the mean action and the argmax weight).
+pub struct PasacController {
+    agent: Agent,
+    scale: ObsScale,
+    action: HybridAction,
+}
+
+impl PasacController {
+    /// Loads a checkpoint written by the `train` example and checks it fits the environment.
+    pub fn load(path: &Path, env: &EnvConfig) -> Result<Self> {
+        #[allow(deprecated)]
+        let device = Device::ndarray();
+        let agent = Agent::load(path, device)?;
+        Self::from_agent(agent, env)
+    }
+
+    /// Wraps an agent, checking its observation and action widths.
+    pub fn from_agent(agent: Agent, env: &EnvConfig) -> Result<Self> {
+        if agent.obs_dim() != OBS_DIM {
+            return Err(invalid(
+                "checkpoint",
+                format!("observation width {} (expected {OBS_DIM})", agent.obs_dim()),
+            ));
+        }
+        let space = agent.action_space();
+        if space.num_discrete() != 2 || space.num_continuous() != 1 {
+            return Err(invalid(
+                "checkpoint",
+                format!(
+                    "action space with {} discrete and {} continuous (expected 2 and 1)",
+                    space.num_discrete(),
+                    space.num_continuous()
+                ),
+            ));
+        }
+        let action = HybridAction::zeros(space);
+        Ok(Self {
+            agent,
+            scale: env.obs,
+            action,
+        })
+    }
+}
+
+impl Controller for PasacController {
+    fn name(&self) -> &str {
+        "pasac"
+    }
+    fn act(&mut self, obs: &Observation) -> Result<Action> {
+        let x = obs.normalized(&self.scale);
+        self.agent.act_deterministic_into(&x, &mut self.action);
+        let accel = f64::from(self.action.continuous[0]);
+        if !accel.is_finite() {
+            return Err(EvalError::Invalid {
+                field: "pasac action",
+                reason: "the policy produced a non-finite acceleration".into(),
+            });
+        }
+        Ok(Action {
+            accel,
+            change_lane: self.action.discrete == 1,
+        })
+    }
+}
+
+/// Builds a controller by name; `pasac` needs a checkpoint.
+pub fn build(
+    name: &str,
+    env: &EnvConfig,
+    tlacc: &TlaccConfig,
+    checkpoint: Option<&Path>,
+) -> Result<Box<dyn Controller>> {
+    Ok(match name {
+        "tlacc" | "mpc" => Box::new(TlaccController::new(env, tlacc)?),
+        "acc" => Box::new(AccController::new(env, tlacc)?),
+        "rule" => Box::new(RuleController::new(env, tlacc, RuleConfig::default())?),
+        "pasac" => {
+            let path = checkpoint
+                .ok_or_else(|| invalid("controller pasac", "needs a checkpoint (--checkpoint)"))?;
+            Box::new(PasacController::load(path, env)?)
+        }
+        other => {
+            return Err(invalid(
+                "controller",
+                format!(
+                    "unknown controller `{other}` (known: {})",
+                    CONTROLLER_NAMES.join(", ")
+                ),
+            ));
+        }
+    })
+}

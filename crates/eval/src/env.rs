@@ -1,0 +1,315 @@
+//! The lane-change environment of the paper (section 3): Gymnasium-style `reset` / `step` over
+//! the embedded traffic simulator, the state of eq. (11), the hybrid action of eq. (12) and the
+//! reward of eqs. (13)-(16).
+
+use serde::{Deserialize, Serialize};
+use tlacc_mpc::State;
+use traffic_sim::{EgoEpisode, EpisodeStatus, LaneNeighbours, ScenarioConfig, SimConfig};
+
+use crate::error::{Result, invalid};
+use crate::reward::{RewardConfig, RewardTerms};
+
+/// Width of the observation, eq. (11).
+pub const OBS_DIM: usize = 10;
+
+/// Everything that defines the environment.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EnvConfig {
+    /// Road, traffic and ego (flow 0.11 veh/s by default: the paper's training density).
+    pub sim: SimConfig,
+    /// Warm-up, typical start, time limit.
+    pub scenario: ScenarioConfig,
+    /// Reward weights and scale.
+    pub reward: RewardConfig,
+    /// Observation normalisation for the networks.
+    pub obs: ObsScale,
+}
+
+impl EnvConfig {
+    /// The default environment at flow `density` (veh/s).
+    pub fn with_density(density: f64) -> Self {
+        let mut cfg = Self::default();
+        cfg.sim.flow.rate = density;
+        cfg
+    }
+
+    /// Checks every part.
+    pub fn validate(&self) -> Result<()> {
+        self.sim.validate()?;
+        self.scenario.validate(&self.sim)?;
+        self.reward.validate()?;
+        self.obs.validate()
+    }
+}
+
+/// Normalisation of the observation for the networks: every gap is divided by `gap`, every speed
+/// by `speed`, the acceleration by `accel`. Raw values stay available in [`Observation`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ObsScale {
+    /// Gap scale, m (the default 100 m maps the 200 m sensing range to 2).
+    pub gap: f64,
+    /// Speed scale, m/s.
+    pub speed: f64,
+    /// Acceleration scale, m/s².
+    pub accel: f64,
+}
+
+impl Default for ObsScale {
+    fn default() -> Self {
+        Self {
+            gap: 100.0,
+            speed: 15.0,
+            accel: 4.5,
+        }
+    }
+}
+
+impl ObsScale {
+    fn validate(&self) -> Result<()> {
+        for (f, v) in [
+            ("obs.gap", self.gap),
+            ("obs.speed", self.speed),
+            ("obs.accel", self.accel),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(f, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The state of eq. (11) plus what the MPC needs (jerk, presence flags), raw units.
+///
+/// An absent neighbour (none within the 200 m sensing range) has gap = the sensing range and the
+/// ego's own speed (traffic-sim's convention); a target lane that does not exist (one-lane road)
+/// reads gap 0 and the ego's speed, i.e. "blocked".
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    /// Gap to the preceding vehicle, m.
+    pub d_p: f64,
+    /// Gap to the following vehicle, m.
+    pub d_f: f64,
+    /// Gap to the preceding vehicle in the target lane, m.
+    pub d_tp: f64,
+    /// Gap to the following vehicle in the target lane, m.
+    pub d_tf: f64,
+    /// Speed of the target lane's preceding vehicle, m/s.
+    pub v_tp: f64,
+    /// Speed of the target lane's following vehicle, m/s.
+    pub v_tf: f64,
+    /// Ego speed, m/s.
+    pub v_ego: f64,
+    /// Ego acceleration, m/s².
+    pub a_ego: f64,
+    /// Speed of the preceding vehicle, m/s.
+    pub v_p: f64,
+    /// Speed of the following vehicle, m/s.
+    pub v_f: f64,
+    /// Ego jerk, m/s³ (not in eq. 11; the MPC's state has it).
+    pub jerk: f64,
+    /// The target lane (the other lane), if the road has one.
+    pub target_lane: Option<usize>,
+}
+
+impl Observation {
+    /// Eq. (11) in the paper's order, normalised by `scale`.
+    pub fn normalized(&self, scale: &ObsScale) -> [f32; OBS_DIM] {
+        let (g, v) = (scale.gap, scale.speed);
+        [
+            self.d_p / g,
+            self.d_f / g,
+            self.d_tp / g,
+            self.d_tf / g,
+            self.v_tp / v,
+            self.v_tf / v,
+            self.v_ego / v,
+            self.a_ego / scale.accel,
+            self.v_p / v,
+            self.v_f / v,
+        ]
+        .map(|x| x as f32)
+    }
+
+    /// The MPC states `(current lane, target lane)` with gaps capped as in the reward; the target
+    /// is `None` without a target lane.
+    pub fn mpc_states(&self, reward: &RewardConfig) -> (State, Option<State>) {
+        let cap = |g: f64| reward.effective_gap(g);
+        let current = State {
+            d_p: cap(self.d_p),
+            d_f: cap(self.d_f),
+            v_ego: self.v_ego,
+            v_p: self.v_p,
+            v_f: self.v_f,
+            a: self.a_ego,
+            j: self.jerk,
+        };
+        let target = self.target_lane.map(|_| State {
+            d_p: cap(self.d_tp),
+            d_f: cap(self.d_tf),
+            v_p: self.v_tp,
+            v_f: self.v_tf,
+            ..current
+        });
+        (current, target)
+    }
+}
+
+/// The hybrid action of eq. (12).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Action {
+    /// Commanded acceleration, m/s² (clipped to `[a_min, a_max]` by the simulator).
+    pub accel: f64,
+    /// `true` = 1, change to the target lane now; `false` = 0, keep the lane.
+    pub change_lane: bool,
+}
+
+/// What a step reports besides observation and reward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// The reward's parts.
+    pub terms: RewardTerms,
+    /// The ego changed lanes in this step.
+    pub lane_changed: bool,
+    /// The simulator's episode status.
+    pub status: EpisodeStatus,
+    /// Seconds since the episode started.
+    pub time: f64,
+}
+
+/// One step's result, as Gymnasium's `step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The next observation.
+    pub obs: Observation,
+    /// The reward.
+    pub reward: f64,
+    /// Collision or road end: no bootstrapping.
+    pub terminated: bool,
+    /// Time limit: bootstrap through it.
+    pub truncated: bool,
+    /// Details.
+    pub info: StepInfo,
+}
+
+/// The environment.
+pub struct LaneChangeEnv {
+    cfg: EnvConfig,
+    episode: EgoEpisode,
+    obs: Observation,
+}
+
+impl LaneChangeEnv {
+    /// Validates `cfg` and starts an episode with `seed`.
+    pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        let episode = EgoEpisode::new(cfg.sim, cfg.scenario, seed)?;
+        let mut env = Self {
+            cfg,
+            episode,
+            obs: Observation::default(),
+        };
+        env.obs = env.observe()?;
+        Ok(env)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// Starts a new episode; the same seed gives the same traffic whatever the controller.
+    pub fn reset(&mut self, seed: u64) -> Result<Observation> {
+        self.episode.reset(seed)?;
+        self.obs = self.observe()?;
+        Ok(self.obs)
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> Observation {
+        self.obs
+    }
+
+    /// The underlying episode (simulator access for figures and tests).
+    pub fn episode(&self) -> &EgoEpisode {
+        &self.episode
+    }
+
+    fn observe(&self) -> Result<Observation> {
+        let ego = self.episode.ego()?;
+        let n = self.episode.neighbours()?;
+        // Target lane = the other lane: left if there is one, else right.
+        let target: Option<&LaneNeighbours> = n.left.as_ref().or(n.right.as_ref());
+        let (d_tp, d_tf, v_tp, v_tf) = match target {
+            Some(t) => (
+                t.leader.gap,
+                t.follower.gap,
+                t.leader.speed,
+                t.follower.speed,
+            ),
+            None => (0.0, 0.0, ego.speed, ego.speed),
+        };
+        Ok(Observation {
+            d_p: n.own.leader.gap,
+            d_f: n.own.follower.gap,
+            d_tp,
+            d_tf,
+            v_tp,
+            v_tf,
+            v_ego: ego.speed,
+            a_ego: ego.accel,
+            v_p: n.own.leader.speed,
+            v_f: n.own.follower.speed,
+            jerk: ego.jerk,
+            target_lane: target.map(|t| t.lane),
+        })
+    }
+
+    /// Applies `action` for one step of `dt`. A change request without a target lane is a no-op.
+    pub fn step(&mut self, action: Action) -> Result<Step> {
+        if !action.accel.is_finite() {
+            return Err(invalid(
+                "action.accel",
+                format!("must be finite, got {}", action.accel),
+            ));
+        }
+        let before = self.episode.ego()?;
+        let target = if action.change_lane {
+            self.obs.target_lane
+        } else {
+            None
+        };
+        let status = self.episode.step(action.accel, target)?;
+        let after = self.episode.ego()?;
+        let obs = self.observe()?;
+        let collided = matches!(status, EpisodeStatus::Collision(_));
+        let dy = after.lateral - before.lateral;
+        let terms = self.cfg.reward.terms(
+            obs.d_p,
+            obs.d_f,
+            obs.v_ego,
+            obs.jerk,
+            dy,
+            self.obs.d_p,
+            collided,
+        );
+        self.obs = obs;
+        Ok(Step {
+            obs,
+            reward: terms.total(),
+            terminated: matches!(
+                status,
+                EpisodeStatus::Collision(_) | EpisodeStatus::ReachedEnd
+            ),
+            truncated: matches!(status, EpisodeStatus::TimeLimit),
+            info: StepInfo {
+                terms,
+                lane_changed: after.lane != before.lane,
+                status,
+                time: self.episode.elapsed(),
+            },
+        })
+    }
+}

@@ -1,0 +1,33 @@
+//! # lanechange-eval
+//!
+//! The paper's lane-change experiment, composed from the workspace's crates:
+//! [`env::LaneChangeEnv`] (state eq. 11, hybrid action eq. 12, reward eqs. 13-16 over the
+//! embedded traffic simulator), the [`controllers`] compared (PASAC, TLACC-MPC, ACC only, a
+//! rule-based lane changer), the episode [`runner`], PASAC [`train`]ing, and the metrics, tables
+//! and figures of Tables 3-4 and Figures 3-6.
+//!
+//! ```
+//! use lanechange_eval::controllers::{TlaccController, default_tlacc};
+//! use lanechange_eval::env::{EnvConfig, LaneChangeEnv};
+//! use lanechange_eval::runner::run_episode;
+//!
+//! let cfg = EnvConfig::default();
+//! let mut env = LaneChangeEnv::new(cfg, 1)?;
+//! let mut mpc = TlaccController::new(&cfg, &default_tlacc())?;
+//! let result = run_episode(&mut env, &mut mpc, 7, false)?;
+//! assert!(!result.collided && result.steps > 500);
+//! # Ok::<(), lanechange_eval::EvalError>(())
+//! ```
+
+pub mod controllers;
+pub mod env;
+pub mod error;
+pub mod metrics;
+pub mod plots;
+pub mod record;
+pub mod report;
+pub mod reward;
+pub mod runner;
+pub mod train;
+
+pub use error::{EvalError, Result};

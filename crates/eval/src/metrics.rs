@@ -1,0 +1,872 @@
+//! Metrics of the paper's Tables 3-4, computed from [`EpisodeResult`]s.
+//!
+//! * [`Summary`]: one controller at one traffic density: collision count and rate (with a
+//!   Wilson 95% interval), mean average speed and mean episode reward with Student-t 95%
+//!   confidence intervals, lane changes (the total over the episodes, as the paper's table
+//!   reports them, and the mean per episode), mean steps and decision-time statistics.
+//! * [`reward_difference_pct`]: the paper's "Reward (Cost) Difference" column.
+//! * [`SeedAggregate`]: mean and 95% CI across several training seeds' summaries.
+//! * [`DecisionTimeStats`]: median and p99 of the per-decision wall time.
+//! * [`t_quantile`], [`t_cdf`]: the Student t distribution used for the intervals.
+
+use std::cmp::Ordering;
+
+use serde::{Deserialize, Serialize};
+
+use crate::record::EpisodeResult;
+
+/// Why a metric could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MetricsError {
+    /// No episodes (or no summaries) were given.
+    #[error("no {0} to summarise")]
+    Empty(&'static str),
+    /// The inputs mix controllers or densities that must be summarised separately.
+    #[error(
+        "cannot summarise `{found_controller}` at {found_density} veh/s together with \
+         `{expected_controller}` at {expected_density} veh/s"
+    )]
+    Mixed {
+        /// Controller of the first input.
+        expected_controller: String,
+        /// Density of the first input, veh/s.
+        expected_density: f64,
+        /// Controller of the offending input.
+        found_controller: String,
+        /// Density of the offending input, veh/s.
+        found_density: f64,
+    },
+}
+
+/// The standard normal quantile of 0.975, the z of a two-sided 95% interval.
+pub const Z_975: f64 = 1.959_963_984_540_054;
+
+// ---------------------------------------------------------------------------------------------
+// Student t distribution
+// ---------------------------------------------------------------------------------------------
+
+/// `ln Γ(x)` for `x > 0` (Lanczos approximation, g = 7, 9 terms; relative error ~1e-15).
+fn ln_gamma(x: f64) -> f64 {
+    const G: f64 = 7.0;
+    const COEF: [f64; 9] = [
+        0.999_999_999_999_809_9,
+        676.520_368_121_885_1,
+        -1_259.139_216_722_402_8,
+        771.323_428_777_653_1,
+        -176.615_029_162_140_6,
+        12.507_343_278_686_905,
+        -0.138_571_095_265_720_12,
+        9.984_369_578_019_572e-6,
+        1.505_632_735_149_311_6e-7,
+    ];
+    if x < 0.5 {
+        // Reflection: Γ(x) Γ(1-x) = π / sin(πx).
+        let pi = std::f64::consts::PI;
+        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
+    }
+    let x = x - 1.0;
+    let mut a = COEF[0];
+    let t = x + G + 0.5;
+    for (i, c) in COEF.iter().enumerate().skip(1) {
+        a += c / (x + i as f64);
+    }
+    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
+}
+
+/// Continued fraction of the regularised incomplete beta function (modified Lentz).
+fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
+    const MAX_ITER: usize = 20_000;
+    const EPS: f64 = 1e-15;
+    const TINY: f64 = 1e-300;
+    let qab = a + b;
+    let qap = a + 1.0;
+    let qam = a - 1.0;
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..=MAX_ITER {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < EPS {
+            break;
+        }
+    }
+    h
+}
+
+/// Regularised incomplete beta function `I_x(a, b)` for `a, b > 0`, `0 <= x <= 1`.
+fn inc_beta(a: f64, b: f64, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if x >= 1.0 {
+        return 1.0;
+    }
+    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
+    let front = ln_front.exp();
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_cf(a, b, x) / a
+    } else {
+        1.0 - front * beta_cf(b, a, 1.0 - x) / b
+    }
+}
+
+/// Cumulative distribution function of Student's t distribution with `dof` degrees of freedom
+/// (`dof > 0`, need not be an integer), `P(T <= t)`.
+///
+/// Computed from the regularised incomplete beta function; NaN if `dof <= 0` or either
+/// argument is NaN.
+pub fn t_cdf(t: f64, dof: f64) -> f64 {
+    if dof.is_nan() || t.is_nan() || dof <= 0.0 {
+        return f64::NAN;
+    }
+    if t.is_infinite() {
+        return if t > 0.0 { 1.0 } else { 0.0 };
+    }
+    let x = dof / (dof + t * t);
+    let tail = 0.5 * inc_beta(0.5 * dof, 0.5, x);
+    if t >= 0.0 { 1.0 - tail } else { tail }
+}
+
+/// The standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9).
+fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    const P_LOW: f64 = 0.024_25;
+    if p < P_LOW {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - P_LOW {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        -normal_quantile(1.0 - p)
+    }
+}
+
+/// Quantile (inverse CDF) of Student's t distribution: the `t` with `P(T <= t) = p`, for
+/// `0 < p < 1` and `dof > 0`.
+///
+/// Found by bisection on [`t_cdf`] to ~1e-12 relative (far better than the 1e-3 the tables
+/// need) for `dof <= 1e6`; above that the Cornish-Fisher expansion around the normal quantile
+/// is used (its error there is below 1e-9). Returns NaN for `p` outside `(0, 1)` or
+/// `dof <= 0`. `t_quantile(0.975, n - 1)` is the multiplier of a two-sided 95% interval.
+pub fn t_quantile(p: f64, dof: f64) -> f64 {
+    if p.is_nan() || dof.is_nan() || p <= 0.0 || p >= 1.0 || dof <= 0.0 {
+        return f64::NAN;
+    }
+    if p == 0.5 {
+        return 0.0;
+    }
+    if p < 0.5 {
+        return -t_quantile(1.0 - p, dof);
+    }
+    if dof > 1e6 {
+        let z = normal_quantile(p);
+        let z3 = z * z * z;
+        let z5 = z3 * z * z;
+        return z + (z3 + z) / (4.0 * dof) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * dof * dof);
+    }
+    // Bracket: t_cdf is increasing; grow the upper end until it passes p.
+    let mut lo = 0.0_f64;
+    let mut hi = 2.0_f64;
+    while t_cdf(hi, dof) < p {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e300 {
+            return f64::INFINITY;
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if t_cdf(mid, dof) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-13 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mean with a confidence interval
+// ---------------------------------------------------------------------------------------------
+
+/// A sample mean with its two-sided 95% confidence interval (Student t, `n - 1` degrees of
+/// freedom).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeanCi {
+    /// Number of samples.
+    pub n: usize,
+    /// Sample mean.
+    pub mean: f64,
+    /// Sample standard deviation (`n - 1` in the denominator); `None` when `n < 2`.
+    pub std_dev: Option<f64>,
+    /// Half-width of the 95% interval, `t(0.975, n-1) * s / sqrt(n)`; `None` when `n < 2`
+    /// (no interval can be estimated from one sample).
+    pub half_width: Option<f64>,
+}
+
+impl MeanCi {
+    /// Mean and 95% interval of `samples`; `None` when `samples` is empty.
+    pub fn from_samples(samples: &[f64]) -> Option<Self> {
+        let n = samples.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        if n < 2 {
+            return Some(Self {
+                n,
+                mean,
+                std_dev: None,
+                half_width: None,
+            });
+        }
+        let var = samples.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+        let sd = var.sqrt();
+        let hw = t_quantile(0.975, (n - 1) as f64) * sd / (n as f64).sqrt();
+        Some(Self {
+            n,
+            mean,
+            std_dev: Some(sd),
+            half_width: Some(hw),
+        })
+    }
+
+    /// Lower end of the interval (the mean itself when there is no interval).
+    pub fn lower(&self) -> f64 {
+        self.mean - self.half_width.unwrap_or(0.0)
+    }
+
+    /// Upper end of the interval (the mean itself when there is no interval).
+    pub fn upper(&self) -> f64 {
+        self.mean + self.half_width.unwrap_or(0.0)
+    }
+}
+
+/// Wilson score 95% interval `(low, high)` of a binomial proportion with `successes` out of
+/// `trials`; `(0, 1)` when `trials == 0`.
+///
+/// Unlike the normal ("Wald") interval it is not degenerate at 0 successes: 0 of 100 gives
+/// (0, 0.0370), i.e. 100 collision-free episodes only bound the rate below 3.7%.
+pub fn wilson_interval(successes: usize, trials: usize) -> (f64, f64) {
+    if trials == 0 {
+        return (0.0, 1.0);
+    }
+    let n = trials as f64;
+    let p = successes as f64 / n;
+    let z2 = Z_975 * Z_975;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = Z_975 / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Decision time
+// ---------------------------------------------------------------------------------------------
+
+/// Per-decision wall time of a controller, in microseconds.
+///
+/// Percentiles use linear interpolation between order statistics (Hyndman & Fan type 7, the
+/// default of NumPy and R), so the median of an even count is the mean of the two middle values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DecisionTimeStats {
+    /// Number of decisions measured.
+    pub decisions: usize,
+    /// Median, µs.
+    pub median_us: f64,
+    /// 99th percentile, µs.
+    pub p99_us: f64,
+    /// Mean, µs.
+    pub mean_us: f64,
+    /// Maximum, µs.
+    pub max_us: f64,
+}
+
+/// The `q`-quantile (`0 <= q <= 1`) of already **sorted** values, linear interpolation
+/// (type 7); `None` when empty.
+pub fn quantile_sorted(sorted: &[f64], q: f64) -> Option<f64> {
+    let n = sorted.len();
+    if n == 0 {
+        return None;
+    }
+    let h = (n - 1) as f64 * q.clamp(0.0, 1.0);
+    let lo = h.floor() as usize;
+    let hi = (lo + 1).min(n - 1);
+    Some(sorted[lo] + (h - lo as f64) * (sorted[hi] - sorted[lo]))
+}
+
+impl DecisionTimeStats {
+    /// Statistics of decision times given in nanoseconds; `None` when there are none.
+    pub fn from_ns(ns: impl IntoIterator<Item = u64>) -> Option<Self> {
+        let mut us: Vec<f64> = ns.into_iter().map(|x| x as f64 / 1_000.0).collect();
+        if us.is_empty() {
+            return None;
+        }
+        us.sort_by(|a, b| a.partial_cmp(b).unwrap_or(Ordering::Equal));
+        Some(Self {
+            decisions: us.len(),
+            median_us: quantile_sorted(&us, 0.5)?,
+            p99_us: quantile_sorted(&us, 0.99)?,
+            mean_us: us.iter().sum::<f64>() / us.len() as f64,
+            max_us: *us.last()?,
+        })
+    }
+
+    /// Statistics over every `decision_ns` of the given episodes; `None` when there are none.
+    pub fn from_episodes<'a>(
+        episodes: impl IntoIterator<Item = &'a EpisodeResult>,
+    ) -> Option<Self> {
+        Self::from_ns(
+            episodes
+                .into_iter()
+                .flat_map(|e| e.decision_ns.iter().copied()),
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Summary of one controller at one density
+// ---------------------------------------------------------------------------------------------
+
+/// The Table 3 metrics of one controller at one traffic density.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Controller name (as in [`EpisodeResult::controller`]).
+    pub controller: String,
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Episodes summarised.
+    pub episodes: usize,
+    /// Episodes that ended in a collision.
+    pub collisions: usize,
+    /// `collisions / episodes` (a fraction, not a percentage).
+    pub collision_rate: f64,
+    /// Wilson 95% interval of the collision rate, `(low, high)`, fractions.
+    pub collision_rate_ci: (f64, f64),
+    /// Episodes ended by the time limit rather than by the road end or a collision.
+    pub truncated: usize,
+    /// Mean over episodes of each episode's average speed, m/s, with its 95% CI.
+    pub avg_speed: MeanCi,
+    /// Lane changes summed over all episodes (the paper's "Lane Change Times").
+    pub lane_changes_total: usize,
+    /// Mean lane changes per episode.
+    pub lane_changes_mean: f64,
+    /// Mean episode reward (the paper's "Reward (Cost)") with its 95% CI.
+    pub reward: MeanCi,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+    /// Decision-time statistics over all decisions of the episodes; `None` if none recorded.
+    pub decision_time: Option<DecisionTimeStats>,
+}
+
+fn same_density(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+impl Summary {
+    /// Summarise episodes of **one** controller at **one** density.
+    ///
+    /// Errors if there are no episodes or if they mix controllers or densities (densities
+    /// closer than 1e-9 count as equal).
+    pub fn from_episodes<'a>(
+        episodes: impl IntoIterator<Item = &'a EpisodeResult>,
+    ) -> Result<Self, MetricsError> {
+        let episodes: Vec<&EpisodeResult> = episodes.into_iter().collect();
+        let first = *episodes.first().ok_or(MetricsError::Empty("episodes"))?;
+        for e in &episodes {
+            if e.controller != first.controller || !same_density(e.density, first.density) {
+                return Err(MetricsError::Mixed {
+                    expected_controller: first.controller.clone(),
+                    expected_density: first.density,
+                    found_controller: e.controller.clone(),
+                    found_density: e.density,
+                });
+            }
+        }
+        let n = episodes.len();
+        let collisions = episodes.iter().filter(|e| e.collided).count();
+        let speeds: Vec<f64> = episodes.iter().map(|e| e.avg_speed).collect();
+        let rewards: Vec<f64> = episodes.iter().map(|e| e.total_reward).collect();
+        let lane_changes_total: usize = episodes.iter().map(|e| e.lane_changes).sum();
+        let steps: usize = episodes.iter().map(|e| e.steps).sum();
+        Ok(Self {
+            controller: first.controller.clone(),
+            density: first.density,
+            episodes: n,
+            collisions,
+            collision_rate: collisions as f64 / n as f64,
+            collision_rate_ci: wilson_interval(collisions, n),
+            truncated: episodes.iter().filter(|e| e.truncated).count(),
+            avg_speed: MeanCi::from_samples(&speeds).ok_or(MetricsError::Empty("episodes"))?,
+            lane_changes_total,
+            lane_changes_mean: lane_changes_total as f64 / n as f64,
+            reward: MeanCi::from_samples(&rewards).ok_or(MetricsError::Empty("episodes"))?,
+            mean_steps: steps as f64 / n as f64,
+            decision_time: DecisionTimeStats::from_episodes(episodes.iter().copied()),
+        })
+    }
+
+    /// Collision rate in percent.
+    pub fn collision_pct(&self) -> f64 {
+        100.0 * self.collision_rate
+    }
+}
+
+/// Summaries of every (controller, density) pair present in `results`, in order of first
+/// appearance.
+pub fn summarize(results: &[EpisodeResult]) -> Vec<Summary> {
+    let mut groups: Vec<(String, f64, Vec<&EpisodeResult>)> = Vec::new();
+    for r in results {
+        match groups
+            .iter_mut()
+            .find(|(c, d, _)| *c == r.controller && same_density(*d, r.density))
+        {
+            Some((_, _, v)) => v.push(r),
+            None => groups.push((r.controller.clone(), r.density, vec![r])),
+        }
+    }
+    groups
+        .into_iter()
+        // Groups are non-empty and homogeneous by construction.
+        .filter_map(|(_, _, eps)| Summary::from_episodes(eps).ok())
+        .collect()
+}
+
+/// Find the summary of `controller` at `density` (densities within 1e-9 match).
+pub fn find_summary<'a>(
+    summaries: &'a [Summary],
+    controller: &str,
+    density: f64,
+) -> Option<&'a Summary> {
+    summaries
+        .iter()
+        .find(|s| s.controller == controller && same_density(s.density, density))
+}
+
+/// The paper's "Reward (Cost) Difference" in percent: `(controller - mpc) / |mpc| * 100`.
+///
+/// Rewards are negative costs, so a controller with a less negative mean reward than MPC gets
+/// a positive difference: PASAC -27.73 vs MPC -38.46 gives 27.90%. Infinite or NaN when
+/// `mpc_mean` is 0.
+pub fn reward_difference_pct(controller_mean: f64, mpc_mean: f64) -> f64 {
+    (controller_mean - mpc_mean) / mpc_mean.abs() * 100.0
+}
+
+// ---------------------------------------------------------------------------------------------
+// Across training seeds
+// ---------------------------------------------------------------------------------------------
+
+/// One controller at one density over several independently trained models (one [`Summary`]
+/// per training seed): the mean and 95% CI across seeds of each seed's metric.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedAggregate {
+    /// Controller name.
+    pub controller: String,
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Number of seeds (summaries) aggregated.
+    pub seeds: usize,
+    /// Episodes per seed, summed over the seeds.
+    pub episodes: usize,
+    /// Collisions summed over the seeds.
+    pub collisions: usize,
+    /// Across seeds: each seed's collision rate (fraction).
+    pub collision_rate: MeanCi,
+    /// Across seeds: each seed's mean average speed, m/s.
+    pub avg_speed: MeanCi,
+    /// Across seeds: each seed's total lane changes.
+    pub lane_changes_total: MeanCi,
+    /// Across seeds: each seed's mean episode reward.
+    pub reward: MeanCi,
+    /// Across seeds: each seed's mean steps per episode.
+    pub mean_steps: MeanCi,
+}
+
+impl SeedAggregate {
+    /// Aggregate summaries of the same controller and density, one per training seed.
+    ///
+    /// Errors if `per_seed` is empty or mixes controllers or densities.
+    pub fn from_summaries(per_seed: &[Summary]) -> Result<Self, MetricsError> {
+        let first = per_seed.first().ok_or(MetricsError::Empty("summaries"))?;
+        for s in per_seed {
+            if s.controller != first.controller || !same_density(s.density, first.density) {
+                return Err(MetricsError::Mixed {
+                    expected_controller: first.controller.clone(),
+                    expected_density: first.density,
+                    found_controller: s.controller.clone(),
+                    found_density: s.density,
+                });
+            }
+        }
+        let over = |f: &dyn Fn(&Summary) -> f64| -> Result<MeanCi, MetricsError> {
+            let xs: Vec<f64> = per_seed.iter().map(f).collect();
+            MeanCi::from_samples(&xs).ok_or(MetricsError::Empty("summaries"))
+        };
+        Ok(Self {
+            controller: first.controller.clone(),
+            density: first.density,
+            seeds: per_seed.len(),
+            episodes: per_seed.iter().map(|s| s.episodes).sum(),
+            collisions: per_seed.iter().map(|s| s.collisions).sum(),
+            collision_rate: over(&|s| s.collision_rate)?,
+            avg_speed: over(&|s| s.avg_speed.mean)?,
+            lane_changes_total: over(&|s| s.lane_changes_total as f64)?,
+            reward: over(&|s| s.reward.mean)?,
+            mean_steps: over(&|s| s.mean_steps)?,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ep(
+        controller: &str,
+        density: f64,
+        reward: f64,
+        speed: f64,
+        lc: usize,
+        collided: bool,
+    ) -> EpisodeResult {
+        EpisodeResult {
+            controller: controller.to_string(),
+            density,
+            seed: 0,
+            steps: 700,
+            total_reward: reward,
+            avg_speed: speed,
+            lane_changes: lc,
+            collided,
+            truncated: false,
+            decision_ns: vec![],
+            trace: None,
+        }
+    }
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol
+    }
+
+    #[test]
+    fn t_quantile_matches_tables() {
+        // Two-sided 95% multipliers from standard t tables (6+ significant digits).
+        let table = [
+            (1.0, 12.706_204_736),
+            (2.0, 4.302_652_730),
+            (3.0, 3.182_446_305),
+            (4.0, 2.776_445_105),
+            (5.0, 2.570_581_836),
+            (10.0, 2.228_138_852),
+            (29.0, 2.045_229_642),
+            (30.0, 2.042_272_456),
+            (99.0, 1.984_216_952),
+            (100.0, 1.983_971_519),
+            (1000.0, 1.962_339_081),
+        ];
+        for (dof, want) in table {
+            let got = t_quantile(0.975, dof);
+            assert!(close(got, want, 1e-6), "dof {dof}: {got} vs {want}");
+        }
+        // Other tails: t(0.995, 1) = 63.6567, t(0.9995, 1) = 636.619, t(0.95, 10) = 1.81246.
+        assert!(close(t_quantile(0.995, 1.0), 63.656_741_16, 1e-5));
+        assert!(close(t_quantile(0.9995, 1.0), 636.619_249, 1e-3));
+        assert!(close(t_quantile(0.95, 10.0), 1.812_461_123, 1e-6));
+        // Huge dof: the normal quantile; symmetric; median 0.
+        assert!(close(t_quantile(0.975, 1e9), Z_975, 1e-6));
+        assert!(close(
+            t_quantile(0.025, 7.0),
+            -t_quantile(0.975, 7.0),
+            1e-12
+        ));
+        assert_eq!(t_quantile(0.5, 3.0), 0.0);
+        assert!(t_quantile(1.0, 3.0).is_nan());
+        assert!(t_quantile(0.9, 0.0).is_nan());
+    }
+
+    #[test]
+    fn t_quantile_matches_closed_forms() {
+        // dof 1 (Cauchy): tan(pi (p - 1/2)); dof 2: (2p - 1) / sqrt(2 p (1 - p)).
+        for i in 1..100 {
+            let p = i as f64 / 100.0;
+            let c1 = (std::f64::consts::PI * (p - 0.5)).tan();
+            let c2 = (2.0 * p - 1.0) / (2.0 * p * (1.0 - p)).sqrt();
+            assert!(
+                close(t_quantile(p, 1.0), c1, 1e-9 * c1.abs().max(1.0)),
+                "p {p}"
+            );
+            assert!(
+                close(t_quantile(p, 2.0), c2, 1e-9 * c2.abs().max(1.0)),
+                "p {p}"
+            );
+        }
+    }
+
+    #[test]
+    fn t_cdf_values() {
+        assert!(close(t_cdf(0.0, 5.0), 0.5, 1e-15));
+        // dof 1: 1/2 + atan(t)/pi.
+        assert!(close(t_cdf(1.0, 1.0), 0.75, 1e-12));
+        assert!(close(t_cdf(-1.0, 1.0), 0.25, 1e-12));
+        assert!(close(t_cdf(2.570_581_836, 5.0), 0.975, 1e-9));
+        assert!(t_cdf(1.0, -1.0).is_nan());
+    }
+
+    #[test]
+    fn mean_ci_by_hand() {
+        // 1, 2, 3, 4, 5: mean 3, s = sqrt(2.5) = 1.58114, hw = 2.776445 * 1.58114 / sqrt(5)
+        // = 1.963243.
+        let m = MeanCi::from_samples(&[1.0, 2.0, 3.0, 4.0, 5.0]).unwrap();
+        assert_eq!(m.n, 5);
+        assert!(close(m.mean, 3.0, 1e-12));
+        assert!(close(m.std_dev.unwrap(), 2.5_f64.sqrt(), 1e-12));
+        assert!(close(m.half_width.unwrap(), 1.963_243, 1e-5));
+        assert!(close(m.lower(), 3.0 - 1.963_243, 1e-5));
+        assert!(close(m.upper(), 3.0 + 1.963_243, 1e-5));
+        // 2, 4: mean 3, s = sqrt(2), hw = 12.7062 * sqrt(2) / sqrt(2) = 12.7062.
+        let m = MeanCi::from_samples(&[2.0, 4.0]).unwrap();
+        assert!(close(m.half_width.unwrap(), 12.706_204_736, 1e-6));
+        // One sample: no interval; none: no mean.
+        let m = MeanCi::from_samples(&[7.0]).unwrap();
+        assert_eq!((m.mean, m.std_dev, m.half_width), (7.0, None, None));
+        assert_eq!(m.lower(), 7.0);
+        assert!(MeanCi::from_samples(&[]).is_none());
+        // Constant samples: zero width.
+        let m = MeanCi::from_samples(&[1.5; 10]).unwrap();
+        assert_eq!(m.half_width, Some(0.0));
+    }
+
+    #[test]
+    fn wilson_by_hand() {
+        // 0/100: centre = (z^2/200)/(1 + z^2/100) = 0.0184970, half = the same, high = 0.036994.
+        let (lo, hi) = wilson_interval(0, 100);
+        assert!(close(lo, 0.0, 1e-12));
+        assert!(close(hi, 0.036_994, 1e-5));
+        // 1/500: p = 0.002; low 0.000353, high 0.011241.
+        let (lo, hi) = wilson_interval(1, 500);
+        assert!(close(lo, 0.000_353, 2e-6), "{lo}");
+        assert!(close(hi, 0.011_241, 2e-6), "{hi}");
+        assert_eq!(wilson_interval(0, 0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn paper_reward_difference() {
+        // Table 3 (0.11 veh/s): PASAC -27.73 vs MPC -38.46: 10.73 / 38.46 = 27.899% -> 27.90%.
+        assert!(close(reward_difference_pct(-27.73, -38.46), 27.90, 0.005));
+        // Table 4 (0.05 veh/s): -25.74 vs -36.66: 10.92 / 36.66 = 29.787%, which rounds to
+        // 29.79%; the paper prints 29.78% (presumably from unrounded means). Within 0.01.
+        let d = reward_difference_pct(-25.74, -36.66);
+        assert!(close(d, 29.787, 0.001));
+        assert!(close(d, 29.78, 0.01));
+        // Table 4 (0.20 veh/s): -27.53 vs -39.69: 12.16 / 39.69 = 30.637%, which rounds to
+        // 30.64%; the paper prints 30.63%. Within 0.01.
+        let d = reward_difference_pct(-27.53, -39.69);
+        assert!(close(d, 30.637, 0.001));
+        assert!(close(d, 30.63, 0.01));
+        // MPC against itself is 0; a worse controller is negative.
+        assert_eq!(reward_difference_pct(-38.46, -38.46), 0.0);
+        assert!(reward_difference_pct(-50.0, -40.0) < 0.0);
+        assert!(close(reward_difference_pct(-50.0, -40.0), -25.0, 1e-12));
+    }
+
+    #[test]
+    fn summary_by_hand() {
+        let mut eps = vec![
+            ep("pasac", 0.11, -20.0, 14.0, 1, false),
+            ep("pasac", 0.11, -30.0, 14.5, 0, false),
+            ep("pasac", 0.11, -40.0, 15.0, 2, true),
+            ep("pasac", 0.11, -30.0, 14.5, 1, false),
+        ];
+        eps[0].steps = 600;
+        eps[1].truncated = true;
+        eps[0].decision_ns = vec![1_000, 3_000];
+        eps[1].decision_ns = vec![2_000];
+        let s = Summary::from_episodes(&eps).unwrap();
+        assert_eq!(s.controller, "pasac");
+        assert_eq!(s.density, 0.11);
+        assert_eq!(s.episodes, 4);
+        assert_eq!(s.collisions, 1);
+        assert_eq!(s.collision_rate, 0.25);
+        assert_eq!(s.collision_pct(), 25.0);
+        assert_eq!(s.truncated, 1);
+        assert_eq!(s.lane_changes_total, 4);
+        assert_eq!(s.lane_changes_mean, 1.0);
+        assert_eq!(s.mean_steps, 675.0);
+        // Rewards -20, -30, -40, -30: mean -30, s = sqrt(200/3) = 8.16497,
+        // hw = 3.182446 * 8.16497 / 2 = 12.99228.
+        assert!(close(s.reward.mean, -30.0, 1e-12));
+        assert!(close(s.reward.half_width.unwrap(), 12.992_28, 1e-5));
+        // Speeds 14, 14.5, 15, 14.5: mean 14.5, s = sqrt(0.5/3) = 0.408248,
+        // hw = 3.182446 * 0.408248 / 2 = 0.649614.
+        assert!(close(s.avg_speed.mean, 14.5, 1e-12));
+        assert!(close(s.avg_speed.half_width.unwrap(), 0.649_614, 1e-5));
+        let dt = s.decision_time.unwrap();
+        assert_eq!(dt.decisions, 3);
+        assert!(close(dt.median_us, 2.0, 1e-12));
+        assert!(close(dt.mean_us, 2.0, 1e-12));
+        assert!(close(dt.max_us, 3.0, 1e-12));
+    }
+
+    #[test]
+    fn summary_rejects_bad_input() {
+        assert_eq!(
+            Summary::from_episodes(&[]),
+            Err(MetricsError::Empty("episodes"))
+        );
+        let mixed = [
+            ep("pasac", 0.11, -1.0, 1.0, 0, false),
+            ep("tlacc", 0.11, -1.0, 1.0, 0, false),
+        ];
+        assert!(matches!(
+            Summary::from_episodes(&mixed),
+            Err(MetricsError::Mixed { .. })
+        ));
+        let mixed = [
+            ep("pasac", 0.11, -1.0, 1.0, 0, false),
+            ep("pasac", 0.2, -1.0, 1.0, 0, false),
+        ];
+        let err = Summary::from_episodes(&mixed).unwrap_err();
+        assert!(err.to_string().contains("0.2"), "{err}");
+    }
+
+    #[test]
+    fn summarize_groups_in_order() {
+        let eps = [
+            ep("pasac", 0.11, -10.0, 14.0, 1, false),
+            ep("tlacc", 0.11, -20.0, 13.0, 0, false),
+            ep("pasac", 0.05, -5.0, 14.0, 2, false),
+            ep("pasac", 0.11, -30.0, 14.0, 3, false),
+            ep("tlacc", 0.11, -40.0, 13.0, 1, false),
+        ];
+        let s = summarize(&eps);
+        let keys: Vec<(&str, f64, usize)> = s
+            .iter()
+            .map(|s| (s.controller.as_str(), s.density, s.episodes))
+            .collect();
+        assert_eq!(
+            keys,
+            [("pasac", 0.11, 2), ("tlacc", 0.11, 2), ("pasac", 0.05, 1)]
+        );
+        assert_eq!(s[0].reward.mean, -20.0);
+        assert_eq!(s[0].lane_changes_total, 4);
+        assert_eq!(find_summary(&s, "tlacc", 0.11).unwrap().reward.mean, -30.0);
+        assert!(find_summary(&s, "tlacc", 0.05).is_none());
+        assert!(summarize(&[]).is_empty());
+    }
+
+    #[test]
+    fn decision_time_percentiles_by_hand() {
+        // 1..=100 µs: median = 50.5 (type 7: h = 49.5), p99: h = 99 * 0.99 = 98.01 ->
+        // 99 + 0.01 * (100 - 99) = 99.01.
+        let d = DecisionTimeStats::from_ns((1..=100).rev().map(|u| u * 1_000)).unwrap();
+        assert_eq!(d.decisions, 100);
+        assert!(close(d.median_us, 50.5, 1e-12));
+        assert!(close(d.p99_us, 99.01, 1e-9));
+        assert!(close(d.mean_us, 50.5, 1e-12));
+        assert!(close(d.max_us, 100.0, 1e-12));
+        // Odd count: the middle value. A single value is every percentile.
+        let d = DecisionTimeStats::from_ns([5_000, 1_000, 9_000]).unwrap();
+        assert!(close(d.median_us, 5.0, 1e-12));
+        let d = DecisionTimeStats::from_ns([1_500]).unwrap();
+        assert_eq!((d.median_us, d.p99_us), (1.5, 1.5));
+        assert!(DecisionTimeStats::from_ns(std::iter::empty()).is_none());
+        assert_eq!(quantile_sorted(&[], 0.5), None);
+    }
+
+    #[test]
+    fn seed_aggregate_by_hand() {
+        let seed = |reward: f64, speed: f64, lc: usize, collided: bool| {
+            let eps = [
+                ep("pasac", 0.2, reward, speed, lc, collided),
+                ep("pasac", 0.2, reward, speed, 0, false),
+            ];
+            Summary::from_episodes(&eps).unwrap()
+        };
+        let per_seed = [
+            seed(-26.0, 14.2, 30, false),
+            seed(-28.0, 14.4, 40, true),
+            seed(-30.0, 14.3, 50, false),
+        ];
+        let a = SeedAggregate::from_summaries(&per_seed).unwrap();
+        assert_eq!((a.seeds, a.episodes, a.collisions), (3, 6, 1));
+        // Rewards -26, -28, -30: mean -28, s = 2, hw = 4.302653 * 2 / sqrt(3) = 4.968275.
+        assert!(close(a.reward.mean, -28.0, 1e-12));
+        assert!(close(a.reward.half_width.unwrap(), 4.968_275, 1e-5));
+        assert!(close(a.avg_speed.mean, 14.3, 1e-12));
+        assert!(close(a.lane_changes_total.mean, 40.0, 1e-12));
+        // Collision rates 0, 0.5, 0: mean 1/6.
+        assert!(close(a.collision_rate.mean, 1.0 / 6.0, 1e-12));
+        assert_eq!(
+            SeedAggregate::from_summaries(&[]),
+            Err(MetricsError::Empty("summaries"))
+        );
+        let other = Summary {
+            controller: "tlacc".into(),
+            ..per_seed[0].clone()
+        };
+        assert!(SeedAggregate::from_summaries(&[per_seed[0].clone(), other]).is_err());
+    }
+}

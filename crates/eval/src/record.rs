@@ -1,0 +1,81 @@
+//! Plain records of what happened in an episode: the data every metric, table and figure is
+//! computed from.
+
+use serde::{Deserialize, Serialize};
+
+/// The ego at one step (after the step's action was applied).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Time since the episode started, s.
+    pub t: f64,
+    /// Ego front-bumper position, m.
+    pub x: f64,
+    /// Ego lane index (0 = right).
+    pub lane: usize,
+    /// Lateral position of the ego's lane centre, m.
+    pub lateral: f64,
+    /// Speed, m/s.
+    pub speed: f64,
+    /// Acceleration over the step, m/s².
+    pub accel: f64,
+    /// Jerk over the step, m/s³.
+    pub jerk: f64,
+    /// Bumper gap to the leader in the ego's lane, m (the sensing range when none).
+    pub gap_leader: f64,
+    /// Reward of this step.
+    pub reward: f64,
+    /// Whether the ego changed lanes in this step.
+    pub lane_change: bool,
+}
+
+/// The outcome of one episode of one controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Controller name (e.g. `pasac`, `tlacc`, `acc`, `rule`).
+    pub controller: String,
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Episode seed (same seed = same traffic for every controller).
+    pub seed: u64,
+    /// Steps taken.
+    pub steps: usize,
+    /// Sum of rewards (the paper's "reward (cost)").
+    pub total_reward: f64,
+    /// Mean ego speed over the steps, m/s.
+    pub avg_speed: f64,
+    /// Lane changes made.
+    pub lane_changes: usize,
+    /// Ended by a collision.
+    pub collided: bool,
+    /// Ended by the time limit rather than by reaching the road end.
+    pub truncated: bool,
+    /// Wall time of each control decision, ns (for the compute-time table).
+    pub decision_ns: Vec<u64>,
+    /// The per-step trace, when recorded (for the figures).
+    pub trace: Option<Vec<StepRecord>>,
+}
+
+/// One row of the training log (`train_log.csv`): one line per finished training episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrainLogRow {
+    /// Environment steps so far.
+    pub step: u64,
+    /// Episode index.
+    pub episode: u64,
+    /// Sum of rewards of the finished episode.
+    pub episode_reward: f64,
+    /// Steps of that episode.
+    pub episode_steps: u64,
+    /// Mean Q loss over the episode's updates (NaN-free: 0 before learning starts).
+    pub q_loss: f64,
+    /// Mean V loss.
+    pub v_loss: f64,
+    /// Mean policy loss.
+    pub policy_loss: f64,
+    /// Mean policy entropy estimate.
+    pub entropy: f64,
+    /// Mean Q value.
+    pub q_mean: f64,
+    /// Whether the episode ended in a collision.
+    pub collided: bool,
+}

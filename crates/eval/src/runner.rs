@@ -1,0 +1,119 @@
+//! Running episodes: one controller on one seeded episode, and many episodes spread over threads
+//! with the same seeds for every controller (the same traffic for everyone).
+
+use std::time::Instant;
+
+use crate::controllers::Controller;
+use crate::env::{EnvConfig, LaneChangeEnv};
+use crate::error::{Result, invalid};
+use crate::record::{EpisodeResult, StepRecord};
+
+/// The seed of evaluation episode `index` at flow `density` under `base_seed`. Evaluation seeds
+/// live in a range training never uses (training seeds are below 2^40).
+pub fn episode_seed(base_seed: u64, density: f64, index: usize) -> u64 {
+    let d = (density * 1000.0).round() as u64;
+    (1u64 << 40) + base_seed.wrapping_mul(1_000_000_007) + d * 1_000_000 + index as u64
+}
+
+/// Runs one episode of `ctrl` from `seed` to its end (collision, road end or time limit).
+pub fn run_episode(
+    env: &mut LaneChangeEnv,
+    ctrl: &mut dyn Controller,
+    seed: u64,
+    record: bool,
+) -> Result<EpisodeResult> {
+    let mut obs = env.reset(seed)?;
+    ctrl.reset();
+    let mut trace = record.then(Vec::new);
+    let mut decision_ns = Vec::with_capacity(1024);
+    let (mut total, mut speed_sum, mut steps, mut changes) = (0.0, 0.0, 0usize, 0usize);
+    let (collided, truncated) = loop {
+        let t0 = Instant::now();
+        let action = ctrl.act(&obs)?;
+        decision_ns.push(t0.elapsed().as_nanos() as u64);
+        let step = env.step(action)?;
+        obs = step.obs;
+        total += step.reward;
+        speed_sum += obs.v_ego;
+        steps += 1;
+        changes += usize::from(step.info.lane_changed);
+        if let Some(tr) = trace.as_mut() {
+            let ego = env.episode().ego()?;
+            tr.push(StepRecord {
+                t: step.info.time,
+                x: ego.pos,
+                lane: ego.lane,
+                lateral: ego.lateral,
+                speed: ego.speed,
+                accel: ego.accel,
+                jerk: ego.jerk,
+                gap_leader: obs.d_p,
+                reward: step.reward,
+                lane_change: step.info.lane_changed,
+            });
+        }
+        if step.terminated || step.truncated {
+            break (
+                matches!(step.info.status, traffic_sim::EpisodeStatus::Collision(_)),
+                step.truncated,
+            );
+        }
+    };
+    Ok(EpisodeResult {
+        controller: ctrl.name().to_string(),
+        density: env.config().sim.flow.rate,
+        seed,
+        steps,
+        total_reward: total,
+        avg_speed: speed_sum / steps.max(1) as f64,
+        lane_changes: changes,
+        collided,
+        truncated,
+        decision_ns,
+        trace,
+    })
+}
+
+/// Runs the episodes of `seeds` with controllers made by `make` (one per thread) on up to
+/// `threads` threads. Results come back in the order of `seeds`.
+pub fn run_episodes<F>(
+    env_cfg: &EnvConfig,
+    make: &F,
+    seeds: &[u64],
+    threads: usize,
+) -> Result<Vec<EpisodeResult>>
+where
+    F: Fn() -> Result<Box<dyn Controller>> + Sync,
+{
+    if threads == 0 {
+        return Err(invalid("threads", "must be at least 1"));
+    }
+    env_cfg.validate()?;
+    let chunk = seeds.len().div_ceil(threads).max(1);
+    let parts: Vec<Result<Vec<EpisodeResult>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = seeds
+            .chunks(chunk)
+            .map(|part| {
+                s.spawn(move || -> Result<Vec<EpisodeResult>> {
+                    let mut ctrl = make()?;
+                    let mut env = LaneChangeEnv::new(*env_cfg, part[0])?;
+                    part.iter()
+                        .map(|&seed| run_episode(&mut env, ctrl.as_mut(), seed, false))
+                        .collect()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(invalid("worker", "an evaluation thread panicked")))
+            })
+            .collect()
+    });
+    let mut out = Vec::with_capacity(seeds.len());
+    for p in parts {
+        out.extend(p?);
+    }
+    Ok(out)
+}

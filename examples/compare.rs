@@ -1,0 +1,330 @@
+//! The main job: PASAC against TLACC-MPC (and the ACC-only and rule-based baselines) under the same
+//! reward and the same traffic, reproducing the paper's Tables 3-4 and Figures 3-6.
+//!
+//! ```text
+//! cargo run --release --example compare
+//! cargo run --release --example compare -- --controllers tlacc,acc --densities 0.11 --episodes 20
+//! ```
+//!
+//! Writes into `--out` (default `results/`): `table3.csv`, `table4.csv`, `results.json` (schema in
+//! `lanechange_eval::report`), `fig3_training.png`, `fig4_speed.png`, `fig5_accel_jerk.png`,
+//! `fig6_gap_lateral.png`. PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
+//! `cargo run --release --example train`); `--train` trains them first.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use lanechange::eval::controllers::{self, CONTROLLER_NAMES};
+use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
+use lanechange::eval::metrics::{SeedAggregate, Summary};
+use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
+use lanechange::eval::record::EpisodeResult;
+use lanechange::eval::report::{self, ResultsFile, Settings, TableOptions};
+use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
+use lanechange::eval::train::{TrainConfig, read_log, train};
+use lanechange::tlacc_mpc::TlaccConfig;
+
+#[derive(Parser)]
+#[command(about = "Compare PASAC with TLACC-MPC and baselines (the paper's Tables 3-4, Figs. 3-6)")]
+struct Args {
+    /// Controllers, comma separated (pasac, tlacc, acc, rule).
+    #[arg(long, default_value = "pasac,tlacc,acc,rule", value_delimiter = ',')]
+    controllers: Vec<String>,
+    /// Traffic densities in veh/s, comma separated.
+    #[arg(long, default_value = "0.11,0.05,0.20", value_delimiter = ',')]
+    densities: Vec<f64>,
+    /// Test episodes per controller and density.
+    #[arg(long, default_value_t = 100)]
+    episodes: usize,
+    /// PASAC checkpoints, comma separated (default: checkpoints/seed*/final.pasac).
+    #[arg(long, value_delimiter = ',')]
+    checkpoint: Vec<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "results")]
+    out: PathBuf,
+    /// TOML file with `EnvConfig` fields (road, traffic, reward, ...).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Base seed of the evaluation episodes.
+    #[arg(long, default_value_t = 2024)]
+    seed: u64,
+    /// Worker threads.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Train three PASAC seeds (300,000 steps each) into checkpoints/ first.
+    #[arg(long)]
+    train: bool,
+}
+
+fn default_checkpoints() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir("checkpoints")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path().join("final.pasac"))
+        .filter(|p| p.exists())
+        .collect();
+    v.sort();
+    v
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    for c in &args.controllers {
+        if !CONTROLLER_NAMES.contains(&c.as_str()) {
+            return Err(format!(
+                "unknown controller `{c}` (known: {})",
+                CONTROLLER_NAMES.join(", ")
+            ));
+        }
+    }
+    if args.episodes == 0 {
+        return Err("--episodes must be at least 1".into());
+    }
+    let base: EnvConfig = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?
+        }
+        None => EnvConfig::default(),
+    };
+    for &d in &args.densities {
+        let mut cfg = base;
+        cfg.sim.flow.rate = d;
+        cfg.validate().map_err(|e| format!("density {d}: {e}"))?;
+    }
+    if args.train {
+        for seed in 1..=3u64 {
+            let out = PathBuf::from(format!("checkpoints/seed{seed}"));
+            let cfg = TrainConfig {
+                seed,
+                env: base,
+                ..TrainConfig::default()
+            };
+            eprintln!("training seed {seed} into {}", out.display());
+            train(&cfg, &out, |_| {}, |_| {}).map_err(|e| e.to_string())?;
+        }
+    }
+    let mut checkpoints = if args.checkpoint.is_empty() {
+        default_checkpoints()
+    } else {
+        args.checkpoint.clone()
+    };
+    let mut names = args.controllers.clone();
+    if names.iter().any(|n| n == "pasac") {
+        if checkpoints.is_empty() {
+            eprintln!(
+                "note: no PASAC checkpoint found (checkpoints/seed*/final.pasac); run with --train or `cargo run --release --example train`; skipping pasac"
+            );
+            names.retain(|n| n != "pasac");
+        }
+        for c in &checkpoints {
+            controllers::PasacController::load(c, &base)
+                .map_err(|e| format!("{}: {e}", c.display()))?;
+        }
+    } else {
+        checkpoints.clear();
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let tlacc = controllers::default_tlacc();
+    let jobs = args.densities.len()
+        * names
+            .iter()
+            .map(|n| if n == "pasac" { checkpoints.len() } else { 1 })
+            .sum::<usize>();
+    let bar = ProgressBar::new(jobs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} runs  {elapsed}  {msg}")
+            .map_err(|e| e.to_string())?,
+    );
+    let mut all: Vec<EpisodeResult> = Vec::new();
+    let mut per_seed: Vec<Summary> = Vec::new();
+    for &density in &args.densities {
+        let mut env = base;
+        env.sim.flow.rate = density;
+        let seeds: Vec<u64> = (0..args.episodes)
+            .map(|i| episode_seed(args.seed, density, i))
+            .collect();
+        for name in &names {
+            let ckpts: Vec<Option<&Path>> = if name == "pasac" {
+                checkpoints.iter().map(|p| Some(p.as_path())).collect()
+            } else {
+                vec![None]
+            };
+            for ckpt in ckpts {
+                bar.set_message(format!("{name} at {density} veh/s"));
+                let make = || controllers::build(name, &env, &tlacc, ckpt);
+                let res =
+                    run_episodes(&env, &make, &seeds, args.threads).map_err(|e| e.to_string())?;
+                if name == "pasac" {
+                    per_seed.push(Summary::from_episodes(&res).map_err(|e| e.to_string())?);
+                }
+                all.extend(res);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    let summaries = lanechange::eval::metrics::summarize(&all);
+    let opts = TableOptions::default();
+    if args
+        .densities
+        .iter()
+        .any(|&d| (d - report::TABLE3_DENSITY).abs() < 1e-9)
+    {
+        println!(
+            "Table 3: {} test episodes at 0.11 veh/s\n{}",
+            args.episodes,
+            report::render_table3(&summaries, report::TABLE3_DENSITY, &opts)
+        );
+        report::write_table3_csv(
+            &args.out.join("table3.csv"),
+            &summaries,
+            report::TABLE3_DENSITY,
+            &opts,
+        )
+        .map_err(|e| e.to_string())?;
+    }
+    let t4: Vec<f64> = args
+        .densities
+        .iter()
+        .copied()
+        .filter(|d| (d - report::TABLE3_DENSITY).abs() > 1e-9)
+        .collect();
+    if !t4.is_empty() {
+        println!(
+            "Table 4: generalisation, {} episodes per density\n{}",
+            args.episodes,
+            report::render_table4(&summaries, &t4, &opts)
+        );
+        report::write_table4_csv(&args.out.join("table4.csv"), &summaries, &t4, &opts)
+            .map_err(|e| e.to_string())?;
+    }
+    let mut aggregates = Vec::new();
+    for &d in &args.densities {
+        let group: Vec<Summary> = per_seed
+            .iter()
+            .filter(|s| (s.density - d).abs() < 1e-9)
+            .cloned()
+            .collect();
+        if group.len() > 1 {
+            aggregates.push(SeedAggregate::from_summaries(&group).map_err(|e| e.to_string())?);
+        }
+    }
+    if !aggregates.is_empty() {
+        println!(
+            "PASAC across {} training seeds\n{}",
+            checkpoints.len(),
+            report::render_seed_table(&aggregates, &summaries, &opts)
+        );
+    }
+    let compute = report::compute_rows(&all);
+    println!(
+        "Per-decision compute time (this run)\n{}",
+        report::render_compute_table(&compute)
+    );
+    let settings = Settings {
+        eval_seeds: (0..args.episodes)
+            .map(|i| episode_seed(args.seed, args.densities[0], i))
+            .collect(),
+        training_seeds: (1..=checkpoints.len() as u64).collect(),
+        episodes: args.episodes,
+        densities: args.densities.clone(),
+        controllers: names.clone(),
+        backend: "embedded".into(),
+        checkpoints: checkpoints
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
+    };
+    let results = ResultsFile::new(settings, &all, aggregates);
+    report::write_results_json(&args.out.join("results.json"), &results)
+        .map_err(|e| e.to_string())?;
+    figures(args, &base, &tlacc, &checkpoints, &summaries)?;
+    eprintln!(
+        "wrote tables, results.json and figures to {}",
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Figs. 3-6: the training curves and the typical scenario (seed of the first 0.11 episode).
+fn figures(
+    args: &Args,
+    base: &EnvConfig,
+    tlacc: &TlaccConfig,
+    checkpoints: &[PathBuf],
+    summaries: &[Summary],
+) -> Result<(), String> {
+    let mut env_cfg = *base;
+    env_cfg.sim.flow.rate = report::TABLE3_DENSITY;
+    let seed = episode_seed(args.seed, report::TABLE3_DENSITY, 0);
+    let mut env = LaneChangeEnv::new(env_cfg, seed).map_err(|e| e.to_string())?;
+    let mut traces: Vec<(String, EpisodeResult)> = Vec::new();
+    let mut which: Vec<(&str, Option<&Path>)> = vec![("tlacc", None)];
+    if let Some(c) = checkpoints.first() {
+        which.insert(0, ("pasac", Some(c.as_path())));
+    }
+    for (name, ckpt) in which {
+        let mut ctrl =
+            controllers::build(name, &env_cfg, tlacc, ckpt).map_err(|e| e.to_string())?;
+        let r = run_episode(&mut env, ctrl.as_mut(), seed, true).map_err(|e| e.to_string())?;
+        traces.push((report::controller_label(name), r));
+    }
+    let named: Vec<NamedTrace<'_>> = traces
+        .iter()
+        .filter_map(|(n, r)| {
+            r.trace
+                .as_deref()
+                .map(|steps| NamedTrace { name: n, steps })
+        })
+        .collect();
+    let out = &args.out;
+    plots::plot_speed(&out.join("fig4_speed.png"), &named).map_err(|e| e.to_string())?;
+    plots::plot_accel_jerk(&out.join("fig5_accel_jerk.png"), &named).map_err(|e| e.to_string())?;
+    plots::plot_gap_and_lateral(
+        &out.join("fig6_gap_lateral.png"),
+        &named,
+        &Fig6Options::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    let logs: Vec<(String, Vec<_>)> = checkpoints
+        .iter()
+        .filter_map(|c| {
+            let log = c.parent()?.join("train_log.csv");
+            let rows = read_log(&log).ok()?;
+            Some((
+                c.parent()?.file_name()?.to_string_lossy().into_owned(),
+                rows,
+            ))
+        })
+        .collect();
+    if !logs.is_empty() {
+        let runs: Vec<TrainingRun<'_>> = logs
+            .iter()
+            .map(|(l, rows)| TrainingRun { label: l, rows })
+            .collect();
+        let mpc = summaries
+            .iter()
+            .find(|s| {
+                s.controller == report::MPC_CONTROLLER
+                    && (s.density - report::TABLE3_DENSITY).abs() < 1e-9
+            })
+            .map(|s| s.reward.mean);
+        plots::plot_training_curve(&out.join("fig3_training.png"), &runs, mpc, 20)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
