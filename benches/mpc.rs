@@ -60,12 +60,16 @@ fn bench_mpc(c: &mut Criterion) {
     config.formulation.linearize_known_signs = false;
     lane_solve(c, "mpc/lp_solve_full_structure", &config);
 
-    let mut config = MpcConfig::default();
-    config.formulation = Formulation::literal();
+    let config = MpcConfig {
+        formulation: Formulation::literal(),
+        ..MpcConfig::default()
+    };
     lane_solve(c, "mpc/lp_solve_literal", &config);
 
-    let mut config = MpcConfig::default();
-    config.cost_form = CostForm::Quadratic;
+    let config = MpcConfig {
+        cost_form: CostForm::Quadratic,
+        ..MpcConfig::default()
+    };
     lane_solve(c, "mpc/qp_solve", &config);
 
     let config = TlaccConfig::default();

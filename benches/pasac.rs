@@ -18,7 +18,10 @@ const OBS: usize = 10;
 fn agent(hidden: Option<usize>) -> Agent {
     let name = std::env::var("PASAC_BACKEND").unwrap_or_else(|_| "default".into());
     let device = pasac::backend::device(&name).unwrap_or_else(|| {
-        panic!("backend {name:?} not compiled in; have {:?}", pasac::backend::available())
+        panic!(
+            "backend {name:?} not compiled in; have {:?}",
+            pasac::backend::available()
+        )
     });
     let space = HybridActionSpace::new(2, vec![Bound::new(-3.0, 3.0)], vec![]).unwrap();
     let mut config = PasacConfig::default();

@@ -114,7 +114,10 @@ impl RewardConfig {
             ));
         }
         if !ok(self.jerk_scale) {
-            return Err(invalid("reward.jerk_scale", format!("must be finite and >= 0, got {}", self.jerk_scale)));
+            return Err(invalid(
+                "reward.jerk_scale",
+                format!("must be finite and >= 0, got {}", self.jerk_scale),
+            ));
         }
         if !ok(self.gap_cap) {
             return Err(invalid(

@@ -63,7 +63,12 @@ fn change_request_on_a_one_lane_road_is_a_no_op() {
     cfg.sim.road.lanes = 1;
     let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
     assert_eq!(env.observation().target_lane, None);
-    let s = env.step(Action { accel: 0.0, change_lane: true }).unwrap();
+    let s = env
+        .step(Action {
+            accel: 0.0,
+            change_lane: true,
+        })
+        .unwrap();
     assert!(!s.info.lane_changed);
     assert_eq!(s.obs.d_tp, 0.0);
 }

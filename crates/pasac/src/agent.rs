@@ -1,0 +1,613 @@
+//! The learner: [`Agent`], its act / observe / update cycle and [`UpdateStats`].
+
+use burn::module::Param;
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::adam::{Adam, AdamMode};
+use crate::config::PasacConfig;
+use crate::error::AgentError;
+use crate::nets::{LayerTensors, Mlp, Networks, mlp_forward, twin_forward};
+use crate::replay::{Batch, ReplayBuffer, Transition};
+use crate::space::{HybridAction, HybridActionSpace};
+
+const LOG_SQRT_2PI: f32 = 0.918_938_5;
+/// Added inside `log(1 - tanh(x)^2 + eps)`, as SB3 and CleanRL do.
+const SQUASH_EPS: f32 = 1e-6;
+
+/// What one gradient step measured, for logging.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UpdateStats {
+    /// Gradient steps taken so far, this one included.
+    pub update: u64,
+    /// `0.5 * (MSE(Q1, y) + MSE(Q2, y))`, `y = r + gamma * (1 - terminal) * V_target(s')`.
+    pub q_loss: f32,
+    /// `0.5 * MSE(V(s), min(Q1, Q2)(s, a~pi) - alpha * log pi(a|s))`.
+    pub v_loss: f32,
+    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))`.
+    pub actor_loss: f32,
+    /// The temperature loss when alpha is learned.
+    pub alpha_loss: Option<f32>,
+    /// Entropy estimate `-mean(log pi(a|s))` of the squashed policy (in actor-output units,
+    /// each dimension in [-1, 1]).
+    pub entropy: f32,
+    /// Mean of Q1 over the batch's stored actions.
+    pub q1_mean: f32,
+    /// Mean of Q2 over the batch's stored actions.
+    pub q2_mean: f32,
+    /// Mean of V over the batch's observations.
+    pub v_mean: f32,
+    /// The temperature used in this step.
+    pub alpha: f32,
+}
+
+/// A hybrid-action SAC-v1 learner (PASAC): state-value network V with a Polyak target, twin
+/// soft Q networks (the minimum in the V target and the actor loss), and a tanh-squashed
+/// Gaussian actor whose outputs are the continuous parameters plus one weight per discrete
+/// action; the discrete action is the argmax of the weights.
+///
+/// One [`update`](Self::update) is the paper's Algorithm 1 gradient step: V, Q1, Q2 and the actor
+/// all take their gradients from the same batch at the same parameters (one backward pass), then
+/// Adam steps each with its learning rate and the target V moves by Polyak averaging.
+///
+/// All randomness (initial weights, warm-up and exploration noise, replay sampling, the
+/// reparameterisation noise of updates) comes from the `seed` given to [`new`](Self::new)
+/// through the agent's own generators, never from a backend's global one, so the same seed gives
+/// the same run on a deterministic backend.
+pub struct Agent {
+    pub(crate) config: PasacConfig,
+    pub(crate) space: HybridActionSpace,
+    pub(crate) obs_dim: usize,
+    pub(crate) act_dim: usize,
+    pub(crate) seed: u64,
+    pub(crate) device: Device,
+    pub(crate) nets: Networks,
+    pub(crate) adam_actor: Adam,
+    pub(crate) adam_critic: Adam,
+    pub(crate) adam_value: Adam,
+    pub(crate) log_alpha: f32,
+    pub(crate) alpha_moments: (f32, f32, u64),
+    pub(crate) env_steps: u64,
+    pub(crate) updates: u64,
+    /// Host copies of the target V's tensors (host optimiser mode), for a fused Polyak loop.
+    target_host: Vec<Vec<f32>>,
+    buffer: ReplayBuffer,
+    act_rng: StdRng,
+    update_rng: StdRng,
+    batch: Batch,
+    unit: Vec<f32>,
+    head: Vec<f32>,
+    host_xq: Vec<f32>,
+    host_eps: Vec<f32>,
+    host_logp_const: Vec<f32>,
+}
+
+fn lift2(layers: Vec<LayerTensors<2, 1>>) -> Vec<LayerTensors<2, 1>> {
+    layers
+        .into_iter()
+        .map(|(w, b)| (w.autodiff().require_grad(), b.autodiff().require_grad()))
+        .collect()
+}
+
+fn lift3(layers: Vec<LayerTensors<3, 3>>) -> Vec<LayerTensors<3, 3>> {
+    layers
+        .into_iter()
+        .map(|(w, b)| (w.autodiff().require_grad(), b.autodiff().require_grad()))
+        .collect()
+}
+
+impl Agent {
+    /// A fresh agent for observations of `obs_dim` values and the given action space, computing
+    /// on `device` (any enabled burn backend; its autodiff twin is used for updates).
+    ///
+    /// # Errors
+    /// [`AgentError`] when the configuration does not validate or `obs_dim` is zero.
+    pub fn new(
+        config: PasacConfig,
+        obs_dim: usize,
+        action_space: HybridActionSpace,
+        device: Device,
+        seed: u64,
+    ) -> Result<Self, AgentError> {
+        config.validate()?;
+        if obs_dim == 0 {
+            return Err(AgentError::ZeroObservationDim);
+        }
+        let act_dim = action_space.actor_output_dim();
+        let device = device.inner();
+        if config.flush_denormals {
+            crate::perf::flush_denormals();
+        }
+        crate::perf::single_threaded_blas();
+        let mode = match config.optimizer_on_host {
+            Some(true) => AdamMode::Host,
+            Some(false) => AdamMode::Device,
+            None if is_cpu(&device) => AdamMode::Host,
+            None => AdamMode::Device,
+        };
+        // Independent streams for initialisation, acting, replay sampling and update noise.
+        let mut init_rng = StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0001);
+        let nets = Networks::new(obs_dim, act_dim, &config.hidden, &mut init_rng, &device);
+        let (b1, b2, eps) = (config.adam_beta1, config.adam_beta2, config.adam_eps);
+        let sizes2 = |m: &Mlp| -> Vec<usize> {
+            m.layers
+                .iter()
+                .flat_map(|l| {
+                    [
+                        l.weight.shape().num_elements(),
+                        l.bias.shape().num_elements(),
+                    ]
+                })
+                .collect()
+        };
+        let critic_sizes = nets
+            .critic
+            .layers
+            .iter()
+            .flat_map(|l| {
+                [
+                    l.weight.shape().num_elements(),
+                    l.bias.shape().num_elements(),
+                ]
+            })
+            .collect();
+        let adam_actor = Adam::new(sizes2(&nets.actor), b1, b2, eps, mode);
+        let adam_critic = Adam::new(critic_sizes, b1, b2, eps, mode);
+        let adam_value = Adam::new(sizes2(&nets.value), b1, b2, eps, mode);
+        Ok(Self {
+            buffer: ReplayBuffer::new(
+                config.buffer_size,
+                obs_dim,
+                act_dim,
+                seed ^ 0x5eed_0000_0000_0003,
+            ),
+            act_rng: StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0002),
+            update_rng: StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0004),
+            adam_actor,
+            adam_critic,
+            adam_value,
+            log_alpha: config.alpha.max(f32::MIN_POSITIVE).ln(),
+            alpha_moments: (0.0, 0.0, 0),
+            env_steps: 0,
+            updates: 0,
+            target_host: Vec::new(),
+            batch: Batch::default(),
+            unit: vec![0.0; act_dim],
+            head: vec![0.0; 2 * act_dim],
+            host_xq: Vec::new(),
+            host_eps: Vec::new(),
+            host_logp_const: Vec::new(),
+            config,
+            space: action_space,
+            obs_dim,
+            act_dim,
+            seed,
+            device,
+            nets,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PasacConfig {
+        &self.config
+    }
+
+    /// The action space.
+    pub fn action_space(&self) -> &HybridActionSpace {
+        &self.space
+    }
+
+    /// Observation width.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// The (plain, non-autodiff) device the networks live on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The seed the agent was created with.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Environment steps observed so far.
+    pub fn env_steps(&self) -> u64 {
+        self.env_steps
+    }
+
+    /// Gradient steps taken so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// The current entropy temperature.
+    pub fn alpha(&self) -> f32 {
+        if self.config.learn_alpha {
+            self.log_alpha.exp()
+        } else {
+            self.config.alpha
+        }
+    }
+
+    /// The replay buffer.
+    pub fn replay(&self) -> &ReplayBuffer {
+        &self.buffer
+    }
+
+    /// The networks (actor, twin Q, V, target V).
+    pub fn networks(&self) -> &Networks {
+        &self.nets
+    }
+
+    fn target_entropy(&self) -> f32 {
+        self.config.target_entropy.unwrap_or(-(self.act_dim as f32))
+    }
+
+    /// Runs the actor on one observation; leaves `[mean | raw log std]` in `self.head`.
+    fn actor_head(&mut self, obs: &[f32]) {
+        assert_eq!(obs.len(), self.obs_dim, "observation length");
+        let x = Tensor::<2>::from_data(
+            TensorData::new(obs.to_vec(), [1, self.obs_dim]),
+            &self.device,
+        );
+        let out = self.nets.actor.forward(x).into_data();
+        let out = out.as_slice::<f32>().expect("f32 actor output");
+        self.head.copy_from_slice(out);
+    }
+
+    /// Samples an action from the policy for `obs` (uniformly random during the warm-up, see
+    /// [`PasacConfig::random_warmup`]).
+    ///
+    /// # Panics
+    /// If `obs.len()` is not the observation width.
+    pub fn act(&mut self, obs: &[f32]) -> HybridAction {
+        let mut a = HybridAction::zeros(&self.space);
+        self.act_into(obs, &mut a);
+        a
+    }
+
+    /// [`act`](Self::act) into an existing action, reusing its buffers.
+    pub fn act_into(&mut self, obs: &[f32], action: &mut HybridAction) {
+        if self.config.random_warmup && self.env_steps < self.config.learning_starts as u64 {
+            assert_eq!(obs.len(), self.obs_dim, "observation length");
+            for u in self.unit.iter_mut() {
+                *u = self.act_rng.random_range(-1.0..=1.0);
+            }
+        } else {
+            self.actor_head(obs);
+            let d = self.act_dim;
+            let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
+            for i in 0..d {
+                let log_std = lo + 0.5 * (hi - lo) * (self.head[d + i].tanh() + 1.0);
+                let eps: f32 = self.act_rng.sample(StandardNormal);
+                self.unit[i] = (self.head[i] + log_std.exp() * eps).tanh();
+            }
+        }
+        self.space.decode_into(&self.unit, action);
+    }
+
+    /// The deterministic policy for `obs`: `tanh(mean)`, discrete action the argmax weight.
+    ///
+    /// # Panics
+    /// If `obs.len()` is not the observation width.
+    pub fn act_deterministic(&mut self, obs: &[f32]) -> HybridAction {
+        let mut a = HybridAction::zeros(&self.space);
+        self.act_deterministic_into(obs, &mut a);
+        a
+    }
+
+    /// [`act_deterministic`](Self::act_deterministic) into an existing action.
+    pub fn act_deterministic_into(&mut self, obs: &[f32], action: &mut HybridAction) {
+        self.actor_head(obs);
+        for i in 0..self.act_dim {
+            self.unit[i] = self.head[i].tanh();
+        }
+        self.space.decode_into(&self.unit, action);
+    }
+
+    /// Stores one environment step in the replay buffer.
+    ///
+    /// # Panics
+    /// If a slice or the action has the wrong dimensions.
+    pub fn observe(&mut self, t: Transition<'_, HybridAction>) {
+        let mut unit = std::mem::take(&mut self.unit);
+        self.space.encode_into(t.action, &mut unit);
+        self.buffer.push(Transition {
+            obs: t.obs,
+            action: &unit[..],
+            reward: t.reward,
+            next_obs: t.next_obs,
+            terminated: t.terminated,
+            truncated: t.truncated,
+        });
+        self.unit = unit;
+        self.env_steps += 1;
+    }
+
+    /// Whether [`update`](Self::update) would take a gradient step now: at least
+    /// `learning_starts` steps observed and a full batch stored.
+    pub fn ready(&self) -> bool {
+        self.env_steps >= self.config.learning_starts as u64
+            && self.buffer.len() >= self.config.batch_size
+    }
+
+    /// One gradient step on a uniformly sampled batch (see the type's documentation), or `None`
+    /// before [`ready`](Self::ready).
+    pub fn update(&mut self) -> Option<UpdateStats> {
+        if !self.ready() {
+            return None;
+        }
+        let bsz = self.config.batch_size;
+        let (o, d) = (self.obs_dim, self.act_dim);
+        let alpha = self.alpha();
+        if self.config.flush_denormals {
+            crate::perf::flush_denormals();
+        }
+        self.buffer.sample_into(bsz, &mut self.batch);
+
+        // Host-side inputs: [obs | action] rows, reparameterisation noise, and the part of
+        // log pi that does not depend on the parameters: sum(-eps^2 / 2 - log sqrt(2 pi)).
+        self.host_xq.clear();
+        for r in 0..bsz {
+            self.host_xq
+                .extend_from_slice(&self.batch.obs[r * o..(r + 1) * o]);
+            self.host_xq
+                .extend_from_slice(&self.batch.actions[r * d..(r + 1) * d]);
+        }
+        self.host_eps.clear();
+        self.host_logp_const.clear();
+        for _ in 0..bsz {
+            let mut c = 0.0;
+            for _ in 0..d {
+                let e: f32 = self.update_rng.sample(StandardNormal);
+                c -= 0.5 * e * e + LOG_SQRT_2PI;
+                self.host_eps.push(e);
+            }
+            self.host_logp_const.push(c);
+        }
+        let dev = &self.device;
+        let t2 = |v: &[f32], cols: usize| {
+            Tensor::<2>::from_data(TensorData::new(v.to_vec(), [bsz, cols]), dev)
+        };
+        let obs = t2(&self.batch.obs, o);
+        let next_obs = t2(&self.batch.next_obs, o);
+        let xq = t2(&self.host_xq, o + d);
+        let rew = t2(&self.batch.rewards, 1);
+        let not_done = t2(&self.batch.not_done, 1);
+        let eps = t2(&self.host_eps, d);
+        let logp_const = t2(&self.host_logp_const, 1);
+
+        // Bellman target y = r + gamma * (1 - terminal) * V_target(s'), no gradient.
+        let v_next = self.nets.value_target.forward(next_obs);
+        let y = rew + (not_done * v_next).mul_scalar(self.config.gamma);
+
+        // Lift the trainable parameters onto the autodiff device.
+        let actor_p = lift2(self.nets.actor.tensors());
+        let critic_p = lift3(self.nets.critic.tensors());
+        let value_p = lift2(self.nets.value.tensors());
+        let obs_ad = obs.autodiff();
+
+        // Actor: reparameterised tanh-Gaussian sample and its log-probability.
+        let head = mlp_forward(&actor_p, obs_ad.clone());
+        let mean = head.clone().narrow(1, 0, d);
+        let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
+        let log_std = head
+            .narrow(1, d, d)
+            .tanh()
+            .mul_scalar(0.5 * (hi - lo))
+            .add_scalar(lo + 0.5 * (hi - lo));
+        let u = (mean + log_std.clone().exp() * eps.autodiff()).tanh();
+        let log_squash = u.clone().square().neg().add_scalar(1.0 + SQUASH_EPS).log();
+        let logp = logp_const.autodiff() - (log_std + log_squash).sum_dim(1);
+
+        // Twin Q on the stored actions (trainable) ...
+        let q = twin_forward(&critic_p, xq.autodiff());
+        // ... and on the fresh actions with the critic frozen (gradient flows only into u).
+        let critic_frozen = self.nets.critic.tensors();
+        let xn = Tensor::cat(vec![obs_ad.clone(), u], 1);
+        let q_pi = twin_forward(&critic_frozen, xn)
+            .min_dim(0)
+            .reshape([bsz, 1]);
+        let v = mlp_forward(&value_p, obs_ad);
+
+        let q_loss = (q.clone() - y.reshape([1, bsz, 1]).autodiff())
+            .square()
+            .mean();
+        let v_target = q_pi.clone().inner() - logp.clone().inner().mul_scalar(alpha);
+        let v_loss = (v.clone() - v_target.autodiff())
+            .square()
+            .mean()
+            .mul_scalar(0.5);
+        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+        let total = q_loss.clone() + v_loss.clone() + actor_loss.clone();
+        let mut grads = total.backward();
+
+        // Statistics (plain tensors).
+        let q = q.inner();
+        let stats = Tensor::cat(
+            vec![
+                q_loss.inner(),
+                v_loss.inner(),
+                actor_loss.inner(),
+                logp.inner().mean(),
+                q.clone().narrow(0, 0, 1).mean(),
+                q.narrow(0, 1, 1).mean(),
+                v.inner().mean(),
+            ],
+            0,
+        )
+        .into_data();
+        let s = stats.as_slice::<f32>().expect("f32 stats").to_vec();
+
+        // Adam steps.
+        let (alr, clr) = (self.config.actor_lr, self.config.critic_lr);
+        self.adam_actor.begin_step();
+        for (i, (l, (w, b))) in self.nets.actor.layers.iter_mut().zip(&actor_p).enumerate() {
+            let gw = w.grad_remove(&mut grads).expect("actor weight grad");
+            let gb = b.grad_remove(&mut grads).expect("actor bias grad");
+            let nw = self.adam_actor.update(2 * i, alr, l.weight.val(), gw);
+            let nb = self.adam_actor.update(2 * i + 1, alr, l.bias.val(), gb);
+            l.weight = Param::initialized(l.weight.id, nw);
+            l.bias = Param::initialized(l.bias.id, nb);
+        }
+        self.adam_critic.begin_step();
+        for (i, (l, (w, b))) in self
+            .nets
+            .critic
+            .layers
+            .iter_mut()
+            .zip(&critic_p)
+            .enumerate()
+        {
+            let gw = w.grad_remove(&mut grads).expect("critic weight grad");
+            let gb = b.grad_remove(&mut grads).expect("critic bias grad");
+            let nw = self.adam_critic.update(2 * i, clr, l.weight.val(), gw);
+            let nb = self.adam_critic.update(2 * i + 1, clr, l.bias.val(), gb);
+            l.weight = Param::initialized(l.weight.id, nw);
+            l.bias = Param::initialized(l.bias.id, nb);
+        }
+        self.adam_value.begin_step();
+        for (i, (l, (w, b))) in self.nets.value.layers.iter_mut().zip(&value_p).enumerate() {
+            let gw = w.grad_remove(&mut grads).expect("value weight grad");
+            let gb = b.grad_remove(&mut grads).expect("value bias grad");
+            let nw = self.adam_value.update(2 * i, clr, l.weight.val(), gw);
+            let nb = self.adam_value.update(2 * i + 1, clr, l.bias.val(), gb);
+            l.weight = Param::initialized(l.weight.id, nw);
+            l.bias = Param::initialized(l.bias.id, nb);
+        }
+        self.polyak();
+
+        // Temperature (scalar Adam on the host).
+        let mean_logp = s[3];
+        let alpha_loss = if self.config.learn_alpha {
+            let h = self.target_entropy();
+            let loss = -self.log_alpha * (mean_logp + h);
+            let g = -(mean_logp + h);
+            let (m, v, t) = &mut self.alpha_moments;
+            *t += 1;
+            let (b1, b2) = (self.config.adam_beta1, self.config.adam_beta2);
+            *m = b1 * *m + (1.0 - b1) * g;
+            *v = b2 * *v + (1.0 - b2) * g * g;
+            let mh = *m / (1.0 - b1.powi(*t as i32));
+            let vh = *v / (1.0 - b2.powi(*t as i32));
+            self.log_alpha -= self.config.alpha_lr * mh / (vh.sqrt() + self.config.adam_eps);
+            Some(loss)
+        } else {
+            None
+        };
+        self.updates += 1;
+        Some(UpdateStats {
+            update: self.updates,
+            q_loss: s[0],
+            v_loss: s[1],
+            actor_loss: s[2],
+            alpha_loss,
+            entropy: -mean_logp,
+            q1_mean: s[4],
+            q2_mean: s[5],
+            v_mean: s[6],
+            alpha,
+        })
+    }
+}
+
+/// Whether `device` is one of burn's CPU backends (ndarray, flex), whose tensors live in host
+/// memory.
+fn is_cpu(device: &Device) -> bool {
+    let name = format!("{device:?}");
+    name.contains("NdArray") || name.contains("Flex")
+}
+
+impl Agent {
+    /// Puts back what a checkpoint stores besides the networks.
+    pub(crate) fn restore_training_state(
+        &mut self,
+        moments: &[f32],
+        adam_steps: [u64; 3],
+        env_steps: u64,
+        updates: u64,
+        log_alpha: f32,
+        alpha_moments: (f32, f32, u64),
+    ) -> Result<(), crate::error::CheckpointError> {
+        let need = self.adam_actor.moments_len()
+            + self.adam_critic.moments_len()
+            + self.adam_value.moments_len();
+        if moments.len() != need {
+            return Err(crate::error::CheckpointError::Mismatch(format!(
+                "optimiser section holds {} values, the networks need {need}",
+                moments.len()
+            )));
+        }
+        let dev = self.device.clone();
+        let rest = self.adam_actor.import_moments(moments, adam_steps[0], &dev);
+        let rest = self.adam_critic.import_moments(rest, adam_steps[1], &dev);
+        self.adam_value.import_moments(rest, adam_steps[2], &dev);
+        self.env_steps = env_steps;
+        self.updates = updates;
+        self.log_alpha = log_alpha;
+        self.alpha_moments = alpha_moments;
+        self.target_host.clear(); // re-read from the loaded target V
+        // Fresh random streams that do not replay the ones before the save.
+        let mix = self.seed ^ env_steps.rotate_left(17) ^ updates.rotate_left(41);
+        self.act_rng = StdRng::seed_from_u64(mix ^ 0x5eed_0000_0000_0012);
+        self.update_rng = StdRng::seed_from_u64(mix ^ 0x5eed_0000_0000_0014);
+        Ok(())
+    }
+}
+
+impl Agent {
+    /// `V_target <- tau * V + (1 - tau) * V_target`, parameter by parameter: one fused host
+    /// loop per tensor when the optimiser runs on the host (V's new values are there already),
+    /// tensor ops otherwise.
+    fn polyak(&mut self) {
+        let tau = self.config.tau;
+        let host = (0..2 * self.nets.value.layers.len())
+            .all(|slot| self.adam_value.host_param(slot).is_some());
+        if !host {
+            let (target, source) = (&mut self.nets.value_target, &self.nets.value);
+            for (t, s) in target.layers.iter_mut().zip(&source.layers) {
+                let w = t.weight.val().mul_scalar(1.0 - tau) + s.weight.val().mul_scalar(tau);
+                let b = t.bias.val().mul_scalar(1.0 - tau) + s.bias.val().mul_scalar(tau);
+                t.weight = Param::initialized(t.weight.id, w);
+                t.bias = Param::initialized(t.bias.id, b);
+            }
+            return;
+        }
+        if self.target_host.is_empty() {
+            for l in &self.nets.value_target.layers {
+                for t in [l.weight.val().into_data(), l.bias.val().into_data()] {
+                    self.target_host
+                        .push(t.try_into_vec::<f32>().expect("f32 target"));
+                }
+            }
+        }
+        for (i, l) in self.nets.value_target.layers.iter_mut().enumerate() {
+            for (k, slot) in [2 * i, 2 * i + 1].into_iter().enumerate() {
+                let src = self.adam_value.host_param(slot).expect("host parameter");
+                let dst = &mut self.target_host[slot];
+                for (t, &s) in dst.iter_mut().zip(src) {
+                    *t += tau * (s - *t);
+                }
+                let data = TensorData::new(
+                    dst.clone(),
+                    if k == 0 {
+                        l.weight.shape()
+                    } else {
+                        l.bias.shape()
+                    },
+                );
+                if k == 0 {
+                    let w = Tensor::from_data(data, &self.device);
+                    l.weight = Param::initialized(l.weight.id, w);
+                } else {
+                    let b = Tensor::from_data(data, &self.device);
+                    l.bias = Param::initialized(l.bias.id, b);
+                }
+            }
+        }
+    }
+}

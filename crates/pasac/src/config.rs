@@ -1,0 +1,218 @@
+//! Hyperparameters: [`PasacConfig`], with the paper's Table 2 as defaults.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+
+/// Every hyperparameter of the learner.
+///
+/// The defaults are the paper's Table 2 (gamma 0.99, tau 0.005, alpha 0.05, learning starts 500,
+/// actor learning rate 1e-4, critic learning rate 1e-3 for both Q and V, mini-batch 128, buffer
+/// 10,000, Adam, one gradient step per environment step) plus the choices the paper leaves open,
+/// each documented on its field. Deserialising fills missing fields with their defaults and
+/// rejects unknown ones; call [`validate`](Self::validate) (as [`Agent::new`](crate::Agent::new)
+/// does) to check ranges.
+///
+/// ```
+/// let config = pasac::PasacConfig { hidden: vec![64, 64], ..Default::default() };
+/// config.validate().unwrap();
+/// let json = serde_json::to_string(&config).unwrap();
+/// let back: pasac::PasacConfig = serde_json::from_str(&json).unwrap();
+/// assert_eq!(back, config);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PasacConfig {
+    /// Discount factor gamma (Table 2: 0.99).
+    pub gamma: f32,
+    /// Polyak coefficient of the target value network, `target <- tau * V + (1 - tau) * target`
+    /// (Table 2: 0.005).
+    pub tau: f32,
+    /// Entropy temperature alpha (Table 2: 0.05). With [`learn_alpha`](Self::learn_alpha) it is
+    /// the initial value.
+    pub alpha: f32,
+    /// Learn alpha by gradient descent on `-log(alpha) * (log_pi + target_entropy)` (SAC v2
+    /// style) instead of keeping it fixed. Default `false` (the paper keeps it fixed).
+    pub learn_alpha: bool,
+    /// Target entropy for learned alpha; `None` means minus the number of actor outputs
+    /// (continuous parameters plus discrete weights), the usual SAC heuristic.
+    pub target_entropy: Option<f32>,
+    /// Learning rate of log(alpha) when learned. Default 1e-3 (the critic rate).
+    pub alpha_lr: f32,
+    /// Environment steps collected before the first gradient step (Table 2: 500). Also the
+    /// number of initial steps whose actions are uniform random when
+    /// [`random_warmup`](Self::random_warmup) is on.
+    pub learning_starts: usize,
+    /// Act uniformly at random (continuous parameters uniform in their bounds, weights uniform in
+    /// [0, 1]) during the first [`learning_starts`](Self::learning_starts) steps, as SB3 and
+    /// CleanRL do. Default `true`.
+    pub random_warmup: bool,
+    /// Learning rate of the actor (Table 2: 1e-4).
+    pub actor_lr: f32,
+    /// Learning rate of the twin Q networks and of the value network V (Table 2: 1e-3).
+    pub critic_lr: f32,
+    /// Mini-batch size (Table 2: 128).
+    pub batch_size: usize,
+    /// Replay buffer capacity in transitions (Table 2: 10,000).
+    pub buffer_size: usize,
+    /// Gradient steps per environment step in [`train`](crate::train) (Table 2: one).
+    pub gradient_steps: usize,
+    /// Hidden layer widths, the same for the actor, both Q networks and V (ReLU after each).
+    /// The paper does not give them. Default `[64, 64]`: see the crate documentation's
+    /// "Default network" section for why.
+    pub hidden: Vec<usize>,
+    /// Adam first-moment decay (default 0.9, as PyTorch and burn).
+    pub adam_beta1: f32,
+    /// Adam second-moment decay (default 0.999, as PyTorch and burn).
+    pub adam_beta2: f32,
+    /// Adam epsilon. Default 1e-8, PyTorch's value (burn's own Adam defaults to 1e-5): the
+    /// paper's learner is a PyTorch SAC, and keeping its epsilon keeps its effective step sizes
+    /// for parameters with small gradients.
+    pub adam_eps: f32,
+    /// Lower clamp of the actor's log standard deviation (default -5, CleanRL's). The raw head
+    /// output is mapped smoothly into [`log_std_min`, `log_std_max`] with a tanh.
+    pub log_std_min: f32,
+    /// Upper clamp of the actor's log standard deviation (default 2).
+    pub log_std_max: f32,
+    /// Set the FTZ/DAZ bits (flush subnormal floats to zero) on the thread that creates the
+    /// agent and on each thread calling [`update`](crate::Agent::update) (x86 only; see
+    /// [`perf::flush_denormals`](crate::perf::flush_denormals)). Default `true`: without it Adam
+    /// slows several-fold once moments of dead units decay into subnormals.
+    pub flush_denormals: bool,
+    /// Run Adam in fused host loops (`Some(true)`) or in burn tensor ops on the device
+    /// (`Some(false)`); `None` (default) picks host loops for burn's CPU backends (ndarray,
+    /// flex) and tensor ops otherwise. Both compute the same update.
+    pub optimizer_on_host: Option<bool>,
+}
+
+impl Default for PasacConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.99,
+            tau: 0.005,
+            alpha: 0.05,
+            learn_alpha: false,
+            target_entropy: None,
+            alpha_lr: 1e-3,
+            learning_starts: 500,
+            random_warmup: true,
+            actor_lr: 1e-4,
+            critic_lr: 1e-3,
+            batch_size: 128,
+            buffer_size: 10_000,
+            gradient_steps: 1,
+            hidden: vec![64, 64],
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            adam_eps: 1e-8,
+            log_std_min: -5.0,
+            log_std_max: 2.0,
+            flush_denormals: true,
+            optimizer_on_host: None,
+        }
+    }
+}
+
+fn err(field: &'static str, reason: impl Into<String>) -> ConfigError {
+    ConfigError {
+        field,
+        reason: reason.into(),
+    }
+}
+
+fn finite(field: &'static str, v: f32) -> Result<(), ConfigError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be finite, got {v}")))
+    }
+}
+
+fn positive(field: &'static str, v: f32) -> Result<(), ConfigError> {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be > 0, got {v}")))
+    }
+}
+
+fn unit_open(field: &'static str, v: f32) -> Result<(), ConfigError> {
+    finite(field, v)?;
+    if (0.0..1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be in [0, 1), got {v}")))
+    }
+}
+
+impl PasacConfig {
+    /// Checks every field's range; the first offending field is reported.
+    ///
+    /// ```
+    /// let bad = pasac::PasacConfig { gamma: 1.5, ..Default::default() };
+    /// assert_eq!(bad.validate().unwrap_err().field, "gamma");
+    /// ```
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        finite("gamma", self.gamma)?;
+        if !(0.0..=1.0).contains(&self.gamma) {
+            return Err(err(
+                "gamma",
+                format!("must be in [0, 1], got {}", self.gamma),
+            ));
+        }
+        finite("tau", self.tau)?;
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return Err(err("tau", format!("must be in (0, 1], got {}", self.tau)));
+        }
+        finite("alpha", self.alpha)?;
+        if self.alpha < 0.0 || (self.learn_alpha && self.alpha == 0.0) {
+            return Err(err(
+                "alpha",
+                format!("must be >= 0 (> 0 when learned), got {}", self.alpha),
+            ));
+        }
+        if let Some(h) = self.target_entropy {
+            finite("target_entropy", h)?;
+        }
+        positive("alpha_lr", self.alpha_lr)?;
+        positive("actor_lr", self.actor_lr)?;
+        positive("critic_lr", self.critic_lr)?;
+        if self.batch_size == 0 {
+            return Err(err("batch_size", "must be at least 1"));
+        }
+        if self.buffer_size < self.batch_size {
+            return Err(err(
+                "buffer_size",
+                format!(
+                    "must be at least batch_size ({}), got {}",
+                    self.batch_size, self.buffer_size
+                ),
+            ));
+        }
+        if self.gradient_steps == 0 {
+            return Err(err("gradient_steps", "must be at least 1"));
+        }
+        if self.hidden.is_empty() {
+            return Err(err("hidden", "needs at least one hidden layer"));
+        }
+        if let Some(i) = self.hidden.iter().position(|&h| h == 0) {
+            return Err(err("hidden", format!("layer {i} has width 0")));
+        }
+        unit_open("adam_beta1", self.adam_beta1)?;
+        unit_open("adam_beta2", self.adam_beta2)?;
+        positive("adam_eps", self.adam_eps)?;
+        finite("log_std_min", self.log_std_min)?;
+        finite("log_std_max", self.log_std_max)?;
+        if self.log_std_min >= self.log_std_max {
+            return Err(err(
+                "log_std_min",
+                format!(
+                    "must be below log_std_max ({}), got {}",
+                    self.log_std_max, self.log_std_min
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
