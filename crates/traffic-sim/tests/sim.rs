@@ -102,13 +102,12 @@ fn gaps_are_bumper_to_bumper_and_absent_neighbours_follow_the_convention() {
             .is_present()
     );
     assert!(
-        sim.neighbours(far)
+        !sim.neighbours(far)
             .unwrap()
             .right
             .unwrap()
             .follower
             .is_present()
-            == false
     );
 }
 
