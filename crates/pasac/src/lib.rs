@@ -107,7 +107,7 @@
 //!   about 2,000 / 1,500 / 1,000 steps), a difference that vanishes well inside the paper's
 //!   150,000 steps to convergence.
 //!
-//! With the `flex` backend 128 fits the budget too (about 1.9 ms per update).
+//! With the `flex` backend 128 fits the budget too (about 1.2 ms per update).
 //!
 //! ## Determinism
 //!

@@ -184,14 +184,19 @@ impl Default for SolverOptions {
     fn default() -> Self {
         Self {
             max_iter: 50,
-            // 1e-7 rather than clarabel's 1e-8 saves about half an
-            // iteration; the reported cost is the forward-simulated cost of
-            // the plan, which stays within a relative 1e-6 of the exact
-            // optimum (tested against a 1e-11 reference).
+            // clarabel measures the gap on its own objective, which lacks
+            // the cost's constant part (large for the quadratic form), so
+            // the relative tolerance must be tight for the reported cost to
+            // stay within a relative 1e-6 of the optimum; the absolute one
+            // ends most LP solves half an iteration before clarabel's 1e-8.
             tol_gap_abs: 1e-7,
-            tol_gap_rel: 1e-7,
+            tol_gap_rel: 1e-9,
             tol_feas: 1e-8,
-            equilibrate: true,
+            // The default problem is well scaled by construction (unit
+            // epigraph coefficients, inputs of order 1) and needs about 6%
+            // fewer iterations without equilibration. Turn it on for badly
+            // scaled configurations, e.g. the quadratic form with small `ts`.
+            equilibrate: false,
             // Refinement buys accuracy these small, well-scaled systems do
             // not need and costs about 15% of the solve time.
             iterative_refinement: false,

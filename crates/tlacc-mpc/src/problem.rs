@@ -13,8 +13,8 @@
 //! [`Formulation::linearize_known_signs`](crate::Formulation::linearize_known_signs)
 //! they enter through `q` and need neither variable nor rows. Which terms
 //! those are depends on the state, so the solver keeps one prebuilt
-//! structure per pattern met (at most [`MAX_STRUCTURES`] per lane, beyond
-//! which the full structure serves), each updated in place per solve.
+//! structure per pattern met (at most [`MAX_STRUCTURES`] per lane, least
+//! recently used replaced), each updated in place per solve.
 
 use clarabel::solver::{IPSolver, SolverStatus};
 
@@ -34,8 +34,9 @@ use crate::terms::{Inputs, Shape, Term, build_terms};
 /// within about half a metre of `d_safe` or `d_min`); states spread over the
 /// whole range meet a few dozen in the current lane and about a hundred in
 /// the target lane. When the cache is full, the least recently used
-/// structure is replaced: building one costs about as much as one solve, so
-/// even a thrashing cache stays close to solving the full structure.
+/// structure is replaced: building one costs about two solves of a reduced
+/// structure, so even a thrashing cache costs about what solving the full
+/// structure would.
 pub const MAX_STRUCTURES: usize = 64;
 
 /// The result of one lane's solve.

@@ -265,13 +265,27 @@ proptest! {
 
     #[test]
     fn every_formulation_has_the_same_optimum(x0 in state(), quadratic in any::<bool>()) {
+        // Every combination of reductions, in both cost forms, against the
+        // literal formulation solved at tight tolerances.
         let mut config = MpcConfig::default();
         if quadratic {
             config.cost_form = CostForm::Quadratic;
         }
+        let tight = MpcConfig {
+            formulation: Formulation::literal(),
+            solver: SolverOptions {
+                tol_gap_abs: 1e-11,
+                tol_gap_rel: 1e-11,
+                tol_feas: 1e-11,
+                max_iter: 200,
+                equilibrate: true,
+                iterative_refinement: true,
+            },
+            ..config
+        };
         let x = State::from_array(x0);
         for lane in [LaneKind::Current, LaneKind::Target] {
-            let mut costs = Vec::new();
+            let exact = LaneMpc::new(&tight, lane).unwrap().solve(&x).unwrap().cost;
             for bits in 0..16u8 {
                 config.formulation = Formulation {
                     drop_constant_terms: bits & 1 != 0,
@@ -279,11 +293,13 @@ proptest! {
                     tie_last_input: bits & 4 != 0,
                     linearize_known_signs: bits & 8 != 0,
                 };
-                costs.push(LaneMpc::new(&config, lane).unwrap().solve(&x).unwrap().cost);
+                let j = LaneMpc::new(&config, lane).unwrap().solve(&x).unwrap().cost;
+                prop_assert!(
+                    (j - exact).abs() <= 1e-6 * exact.max(1.0),
+                    "{lane} {:?} quadratic {quadratic}: {j} vs {exact}", config.formulation
+                );
+                prop_assert!(j >= exact - 1e-9 * exact.max(1.0));
             }
-            let lo = costs.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = costs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            prop_assert!(hi - lo <= 1e-6 * hi.abs().max(1.0), "{lane} {:?}", costs);
         }
     }
 
