@@ -240,5 +240,8 @@ mod tests {
         assert!((m.rho - 100.0 * 0.004).abs() < 1e-12);
         assert_eq!(m.weights.d_safe, 25.0);
         assert_eq!(m.current_lane_w2, 0.0);
+        // The paper's threshold 0.8 on raw cost becomes 0.8 * 0.004 on the scaled one.
+        let t = r.tlacc_config(&TlaccConfig::default(), 0.1, -4.5, 2.6);
+        assert!((t.j_th - 0.0032).abs() < 1e-15);
     }
 }
