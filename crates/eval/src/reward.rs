@@ -185,10 +185,13 @@ impl RewardConfig {
         }
     }
 
-    /// TLACC's configuration on the reward's scale. `j_th` is given in the same scaled units.
+    /// TLACC's configuration on the reward's scale: the MPC as [`RewardConfig::mpc_config`] and
+    /// the threshold `j_th`, given in the paper's raw cost units (0.8), times the same factor so
+    /// that it means on the scaled cost what it meant on raw metres.
     pub fn tlacc_config(&self, base: &TlaccConfig, dt: f64, a_min: f64, a_max: f64) -> TlaccConfig {
         TlaccConfig {
             mpc: self.mpc_config(&base.mpc, dt, a_min, a_max),
+            j_th: base.j_th * self.scale,
             ..*base
         }
     }
@@ -240,8 +243,12 @@ mod tests {
         assert!((m.rho - 100.0 * 0.004).abs() < 1e-12);
         assert_eq!(m.weights.d_safe, 25.0);
         assert_eq!(m.current_lane_w2, 0.0);
-        // The paper's threshold 0.8 on raw cost becomes 0.8 * 0.004 on the scaled one.
-        let t = r.tlacc_config(&TlaccConfig::default(), 0.1, -4.5, 2.6);
-        assert!((t.j_th - 0.0032).abs() < 1e-15);
+        // The threshold given on raw cost (the paper's 0.8) is multiplied by the same 0.004.
+        let base = TlaccConfig {
+            j_th: 0.8,
+            ..TlaccConfig::default()
+        };
+        let t = r.tlacc_config(&base, 0.1, -4.5, 2.6);
+        assert!((t.j_th - 0.0032).abs() < 1e-12, "{}", t.j_th);
     }
 }
