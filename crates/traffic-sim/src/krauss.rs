@@ -111,6 +111,14 @@ impl Krauss {
         vsafe.min(speed + self.accel * dt)
     }
 
+    /// The planned speed `vPos`: the follow speed behind `leader`, or free acceleration.
+    fn planned_speed(&self, speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> f64 {
+        match leader {
+            Some(l) => self.follow_speed(speed, l, dt),
+            None => speed + self.accel * dt,
+        }
+    }
+
     /// `MSCFModel::finalizeSpeed` + `MSCFModel_Krauss::patchSpeedBeforeLC`: bounds the planned
     /// speed `v_pos` and applies dawdling with the uniform draw `random` in [0, 1).
     pub fn finalize_speed(
@@ -185,10 +193,7 @@ impl CarFollowing for Krauss {
         dt: f64,
         random: f64,
     ) -> f64 {
-        let v_pos = match leader {
-            Some(l) => self.follow_speed(speed, l, dt),
-            None => speed + self.accel * dt,
-        };
+        let v_pos = self.planned_speed(speed, leader, dt);
         self.finalize_speed(speed, v_pos, max_speed, dt, random)
     }
 
@@ -199,10 +204,7 @@ impl CarFollowing for Krauss {
         leader: Option<&LeaderInfo>,
         dt: f64,
     ) -> f64 {
-        let v_pos = match leader {
-            Some(l) => self.follow_speed(speed, l, dt),
-            None => speed + self.accel * dt,
-        };
+        let v_pos = self.planned_speed(speed, leader, dt);
         let v = v_pos
             .min(max_speed)
             .max((speed - self.emergency_decel * dt).max(0.0));
