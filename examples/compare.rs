@@ -127,7 +127,7 @@ fn run(args: &Args) -> Result<(), String> {
         checkpoints.clear();
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let tlacc = controllers::default_tlacc();
+    let tlacc = TlaccConfig::default();
     let jobs = args.densities.len()
         * names
             .iter()

@@ -21,18 +21,6 @@ pub trait Controller {
     fn act(&mut self, obs: &Observation) -> Result<Action>;
 }
 
-/// The MPC settings the experiment uses: the paper's, except a horizon of 20 steps (2 s)
-/// instead of 5. With N = 5 (0.5 s) and absolute-value costs the MPC cannot see a gap closing:
-/// the gap term moves by centimetres within the horizon, so it drives at v_safe into the slower
-/// leader until the 5 m soft minimum gap bites, then brakes and, because releasing the brake
-/// costs jerk that the short horizon never earns back, keeps braking to a crawl (measured in
-/// closed loop: 3.2 m/s average speed over an episode). `--config` can set `horizon = 5` back.
-pub fn default_tlacc() -> TlaccConfig {
-    let mut c = TlaccConfig::default();
-    c.mpc.horizon = 20;
-    c
-}
-
 /// The controller names [`build`] knows.
 pub const CONTROLLER_NAMES: [&str; 4] = ["pasac", "tlacc", "acc", "rule"];
 

@@ -4,7 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 use tlacc_mpc::State;
-use traffic_sim::{EgoEpisode, EpisodeStatus, LaneNeighbours, ScenarioConfig, SimConfig};
+use traffic_sim::{
+    Backend, EgoEpisode, EpisodeStatus, LaneNeighbours, ScenarioConfig, SimConfig, Simulation,
+};
 
 use crate::error::{Result, invalid};
 use crate::reward::{RewardConfig, RewardTerms};
@@ -24,6 +26,62 @@ pub struct EnvConfig {
     pub reward: RewardConfig,
     /// Observation normalisation for the networks.
     pub obs: ObsScale,
+    /// Which traffic simulator runs the episodes.
+    pub backend: BackendKind,
+}
+
+/// Which traffic simulator runs the environment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BackendKind {
+    /// The embedded simulator of `traffic-sim` (the default).
+    #[default]
+    Embedded,
+    /// Real SUMO over TraCI (cargo feature `sumo`; SUMO installed by `scripts/install-sumo.sh`).
+    Sumo,
+}
+
+impl BackendKind {
+    /// The name used on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Embedded => "embedded",
+            Self::Sumo => "sumo",
+        }
+    }
+
+    /// Starts a backend of this kind for `sim`, seeded with `seed`.
+    pub fn launch(self, sim: SimConfig, seed: u64) -> Result<Box<dyn Backend + Send>> {
+        match self {
+            Self::Embedded => Ok(Box::new(Simulation::new(sim, seed)?)),
+            #[cfg(feature = "sumo")]
+            Self::Sumo => Ok(Box::new(traffic_sim::sumo::SumoBackend::launch(
+                sim,
+                &traffic_sim::sumo::SumoOptions::default(),
+                seed,
+            )?)),
+            #[cfg(not(feature = "sumo"))]
+            Self::Sumo => Err(invalid(
+                "backend",
+                "`sumo` needs the cargo feature `sumo`: \
+                 cargo run --release --features sumo --example compare -- --backend sumo",
+            )),
+        }
+    }
+}
+
+impl std::str::FromStr for BackendKind {
+    type Err = crate::EvalError;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "embedded" => Ok(Self::Embedded),
+            "sumo" => Ok(Self::Sumo),
+            other => Err(invalid(
+                "backend",
+                format!("unknown backend `{other}` (known: embedded, sumo)"),
+            )),
+        }
+    }
 }
 
 impl EnvConfig {
@@ -197,7 +255,7 @@ pub struct Step {
 /// The environment.
 pub struct LaneChangeEnv {
     cfg: EnvConfig,
-    episode: EgoEpisode,
+    episode: EgoEpisode<Box<dyn Backend + Send>>,
     obs: Observation,
 }
 
@@ -205,7 +263,8 @@ impl LaneChangeEnv {
     /// Validates `cfg` and starts an episode with `seed`.
     pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
-        let episode = EgoEpisode::new(cfg.sim, cfg.scenario, seed)?;
+        let backend = cfg.backend.launch(cfg.sim, seed)?;
+        let episode = EgoEpisode::with_backend(backend, cfg.scenario, seed)?;
         let mut env = Self {
             cfg,
             episode,
@@ -233,7 +292,7 @@ impl LaneChangeEnv {
     }
 
     /// The underlying episode (simulator access for figures and tests).
-    pub fn episode(&self) -> &EgoEpisode {
+    pub fn episode(&self) -> &EgoEpisode<Box<dyn Backend + Send>> {
         &self.episode
     }
 

@@ -7,13 +7,13 @@
 //! and figures of Tables 3-4 and Figures 3-6.
 //!
 //! ```
-//! use lanechange_eval::controllers::{TlaccController, default_tlacc};
+//! use lanechange_eval::controllers::TlaccController;
 //! use lanechange_eval::env::{EnvConfig, LaneChangeEnv};
 //! use lanechange_eval::runner::run_episode;
 //!
 //! let cfg = EnvConfig::default();
 //! let mut env = LaneChangeEnv::new(cfg, 1)?;
-//! let mut mpc = TlaccController::new(&cfg, &default_tlacc())?;
+//! let mut mpc = TlaccController::new(&cfg, &tlacc_mpc::TlaccConfig::default())?;
 //! let result = run_episode(&mut env, &mut mpc, 7, false)?;
 //! assert!(!result.collided && result.steps > 500);
 //! # Ok::<(), lanechange_eval::EvalError>(())

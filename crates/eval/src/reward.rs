@@ -174,7 +174,9 @@ impl RewardConfig {
                 w1: w.w1 * s,
                 w2: w.w2 * s,
                 w3: w.w3 * s,
-                w4: w.w4 * s,
+                // The jerk term carries `jerk_scale` in the reward; without it here the MPC's
+                // jerk weight is 10x the reward's and the N = 5 MPC brakes to a crawl.
+                w4: w.w4 * self.jerk_scale * s,
                 ..*w
             },
             current_lane_w2: base.current_lane_w2 * s,
@@ -200,6 +202,19 @@ impl RewardConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn regression_mpc_jerk_weight_carries_jerk_scale() {
+        // The reward charges scale * w4 * jerk_scale * |jerk|; the MPC must charge the same.
+        let r = RewardConfig::default();
+        let m = r.mpc_config(&MpcConfig::default(), 0.1, -4.5, 2.6);
+        assert!(
+            (m.weights.w4 - 0.004 * 0.5 * 0.1).abs() < 1e-15,
+            "{}",
+            m.weights.w4
+        );
+        assert!((m.weights.w1 - 0.004 * 0.5).abs() < 1e-15);
+    }
 
     #[test]
     fn terms_by_hand() {

@@ -26,11 +26,13 @@ fn scaled_mpc_has_the_same_optimum_as_the_raw_one() {
 }
 
 #[test]
-fn acc_follows_the_slow_leader_without_crawling() {
-    // Typical start: leader 30 m ahead at 12.89 m/s. ACC must settle near the leader's speed.
+fn regression_acc_with_paper_horizon_does_not_crawl() {
+    // Typical start: leader 30 m ahead at 12.89 m/s. ACC with the paper's N = 5 must settle near
+    // the leader's speed. It used to brake to about 3 m/s: the MPC's jerk weight lacked the
+    // reward's `jerk_scale`, so releasing a brake cost ten times what the reward charges.
     let cfg = EnvConfig::default();
     let mut env = LaneChangeEnv::new(cfg, 3).unwrap();
-    let mut acc = AccController::new(&cfg, &lanechange_eval::controllers::default_tlacc()).unwrap();
+    let mut acc = AccController::new(&cfg, &TlaccConfig::default()).unwrap();
     let mut obs = env.observation();
     for _ in 0..300 {
         let a = acc.act(&obs).unwrap();

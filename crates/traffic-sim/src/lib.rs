@@ -41,6 +41,7 @@
 //! # Ok::<(), traffic_sim::SimError>(())
 //! ```
 
+pub mod backend;
 pub mod car_following;
 pub mod config;
 pub mod error;
@@ -52,6 +53,7 @@ pub mod scenario;
 pub mod sensing;
 pub mod sim;
 
+pub use backend::Backend;
 pub use car_following::{CarFollowModel, CarFollowing, CarFollowingKind, LeaderInfo};
 pub use config::{EgoConfig, FlowConfig, LaneChangeConfig, RoadConfig, SimConfig, VehicleType};
 pub use error::{Result, SimError};

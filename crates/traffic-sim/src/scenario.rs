@@ -3,9 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::backend::Backend;
 use crate::config::SimConfig;
 use crate::error::{Result, SimError, check_positive, check_range, invalid};
-use crate::sensing::Neighbours;
+use crate::sensing::{LaneNeighbours, Neighbour, Neighbours};
 use crate::sim::{Collision, Control, Simulation, VehicleId, VehicleSpec, VehicleState};
 
 /// A slower leader placed ahead of the ego at the start (the paper's "typical initial condition").
@@ -119,25 +120,66 @@ impl EpisodeStatus {
     }
 }
 
-/// One ego vehicle in traffic, episode by episode. Resetting reuses every buffer.
-pub struct EgoEpisode {
-    sim: Simulation,
+/// One ego vehicle in traffic, episode by episode, on any [`Backend`] (the embedded
+/// [`Simulation`] by default). Resetting reuses every buffer.
+///
+/// The ego's state and neighbours are read once after every step (and reset) and kept, so that
+/// reading them is free on every backend.
+pub struct EgoEpisode<B: Backend = Simulation> {
+    sim: B,
     scenario: ScenarioConfig,
     ego: VehicleId,
+    ego_state: VehicleState,
+    neighbours: Neighbours,
     start_step: u64,
     status: EpisodeStatus,
     seed: u64,
 }
 
-impl EgoEpisode {
-    /// Validates both configs and starts the first episode with `seed`.
+impl EgoEpisode<Simulation> {
+    /// Validates both configs and starts the first episode with `seed` on the embedded simulator.
     pub fn new(sim: SimConfig, scenario: ScenarioConfig, seed: u64) -> Result<Self> {
         scenario.validate(&sim)?;
-        let sim = Simulation::new(sim, seed)?;
+        Self::with_backend(Simulation::new(sim, seed)?, scenario, seed)
+    }
+
+    /// The underlying simulation.
+    pub fn sim(&self) -> &Simulation {
+        &self.sim
+    }
+}
+
+impl<B: Backend> EgoEpisode<B> {
+    /// Validates the scenario against the backend's config and starts the first episode with
+    /// `seed` on `backend`.
+    pub fn with_backend(backend: B, scenario: ScenarioConfig, seed: u64) -> Result<Self> {
+        scenario.validate(backend.config())?;
+        let lane = LaneNeighbours {
+            lane: 0,
+            leader: Neighbour::absent(0.0, 0.0),
+            follower: Neighbour::absent(0.0, 0.0),
+        };
         let mut ep = Self {
-            sim,
+            sim: backend,
             scenario,
             ego: 0,
+            ego_state: VehicleState {
+                id: 0,
+                lane: 0,
+                pos: 0.0,
+                speed: 0.0,
+                accel: 0.0,
+                jerk: 0.0,
+                length: 0.0,
+                max_speed: 0.0,
+                lateral: 0.0,
+                control: Control::Acceleration,
+            },
+            neighbours: Neighbours {
+                own: lane,
+                left: None,
+                right: None,
+            },
             start_step: 0,
             status: EpisodeStatus::Running,
             seed,
@@ -150,12 +192,10 @@ impl EgoEpisode {
     pub fn reset(&mut self, seed: u64) -> Result<()> {
         let sc = self.scenario;
         self.seed = seed;
-        self.sim.reset(seed);
-        let warm_steps = (sc.warm_up / self.sim.config().dt).round() as u64;
-        for _ in 0..warm_steps {
-            self.sim.step();
-        }
+        self.sim.reset(seed)?;
         let cfg = *self.sim.config();
+        let warm_steps = (sc.warm_up / cfg.dt).round() as u64;
+        self.sim.advance(warm_steps)?;
         let ego_rear = sc.ego_position - cfg.ego.length;
         let ahead = match sc.leader {
             Some(l) => sc.ego_position + l.gap + cfg.traffic.length,
@@ -182,8 +222,15 @@ impl EgoEpisode {
                 speed_factor: Some(l.speed / cfg.road.speed_limit),
             })?;
         }
+        self.sim.flush_insertions()?;
         self.start_step = self.sim.steps();
         self.status = EpisodeStatus::Running;
+        self.read_ego()
+    }
+
+    fn read_ego(&mut self) -> Result<()> {
+        self.ego_state = self.sim.vehicle(self.ego)?;
+        self.neighbours = self.sim.neighbours(self.ego)?;
         Ok(())
     }
 
@@ -197,12 +244,23 @@ impl EgoEpisode {
         if let Some(lane) = target_lane {
             self.sim.request_lane_change(self.ego, lane)?;
         }
-        self.sim.step();
-        let ego = self.sim.vehicle(self.ego)?;
-        self.status = if let Some(c) = self.sim.collisions().iter().find(|c| c.vehicle == self.ego)
-        {
-            EpisodeStatus::Collision(*c)
-        } else if ego.pos >= self.sim.config().road.length {
+        self.sim.step()?;
+        let collision = self
+            .sim
+            .collisions()
+            .iter()
+            .find(|c| c.vehicle == self.ego)
+            .copied();
+        if let Some(c) = collision {
+            // The ego may already be gone (SUMO removes colliders); keep its last state then.
+            if let Ok(state) = self.sim.vehicle(self.ego) {
+                self.ego_state = state;
+            }
+            self.status = EpisodeStatus::Collision(c);
+            return Ok(self.status);
+        }
+        self.read_ego()?;
+        self.status = if self.ego_state.pos >= self.sim.config().road.length {
             EpisodeStatus::ReachedEnd
         } else if self.elapsed() >= self.scenario.time_limit - 1e-9 {
             EpisodeStatus::TimeLimit
@@ -232,19 +290,24 @@ impl EgoEpisode {
         self.ego
     }
 
-    /// The ego's state.
+    /// The ego's state after the last step.
     pub fn ego(&self) -> Result<VehicleState> {
-        self.sim.vehicle(self.ego)
+        Ok(self.ego_state)
     }
 
-    /// The ego's six neighbours.
+    /// The ego's six neighbours after the last step.
     pub fn neighbours(&self) -> Result<Neighbours> {
-        self.sim.neighbours(self.ego)
+        Ok(self.neighbours)
     }
 
-    /// The underlying simulation.
-    pub fn sim(&self) -> &Simulation {
+    /// The backend.
+    pub fn backend(&self) -> &B {
         &self.sim
+    }
+
+    /// The backend, mutably (for extra vehicles or commands between steps).
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.sim
     }
 
     /// The scenario.
