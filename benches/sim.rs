@@ -1,6 +1,7 @@
 //! `sim/step_0.20`: one iteration = one step of an env-like loop at 0.20 veh/s: the ego holds
 //! 13.89 m/s with a simple rule, its six neighbours are read every step, and an episode that ends
-//! is reset inside the loop (its 80 s warm-up included), so resets are amortised.
+//! is reset inside the loop (its warm-up included: 70 s prefilled, 10 s simulated), so resets are
+//! amortised.
 
 use std::hint::black_box;
 

@@ -38,6 +38,14 @@ pub trait Backend {
     /// Steps taken since the last reset.
     fn steps(&self) -> u64;
 
+    /// Fills the freshly reset road with the traffic `seconds` of inflow would have left on it,
+    /// without simulating them (see [`Simulation::prefill`]). Returns `false` when the backend
+    /// cannot, and the caller simulates the warm-up instead.
+    fn prefill(&mut self, seconds: f64) -> Result<bool> {
+        let _ = seconds;
+        Ok(false)
+    }
+
     /// Simulation time since the last reset, s.
     fn time(&self) -> f64 {
         self.steps() as f64 * self.config().dt
@@ -97,6 +105,10 @@ impl Backend for Simulation {
     fn steps(&self) -> u64 {
         Simulation::steps(self)
     }
+    fn prefill(&mut self, seconds: f64) -> Result<bool> {
+        Simulation::prefill(self, seconds)?;
+        Ok(true)
+    }
     fn add_vehicle(&mut self, spec: VehicleSpec) -> Result<VehicleId> {
         Simulation::add_vehicle(self, spec)
     }
@@ -142,6 +154,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn steps(&self) -> u64 {
         (**self).steps()
+    }
+    fn prefill(&mut self, seconds: f64) -> Result<bool> {
+        (**self).prefill(seconds)
     }
     fn add_vehicle(&mut self, spec: VehicleSpec) -> Result<VehicleId> {
         (**self).add_vehicle(spec)

@@ -100,6 +100,22 @@ impl Krauss {
 
     /// `MSCFModel_Krauss::followSpeed` for the semi-implicit Euler update: `min(vsafe, v + a dt)`.
     pub fn follow_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
+        let free = speed + self.accel * dt;
+        // Far-leader shortcut, exact: the Euler stop speed of a net gap `g` is at least `v`
+        // whenever `g - eps >= v^2 / (2 decel) + tau v` (writing v = n b dt + r as SUMO does, the
+        // gap it needs is v^2/(2b) + tau v - r^2/(2b) - n b dt^2/2), and the leader's brake gap
+        // only adds to `g`. Then vsafe >= v + a dt, the emergency branch cannot fire and the
+        // result is `v + a dt` bit for bit. The margin covers rounding in the bound.
+        let net = leader.gap - self.min_gap;
+        if free >= 0.0 && net - NUMERICAL_EPS > free * (free / (2.0 * self.decel) + self.tau) + 1e-6
+        {
+            return free;
+        }
+        self.follow_speed_full(speed, leader, dt)
+    }
+
+    /// [`Krauss::follow_speed`] without the far-leader shortcut.
+    fn follow_speed_full(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
         let vsafe = self.max_safe_follow_speed(
             leader.gap - self.min_gap,
             speed,
@@ -154,11 +170,24 @@ impl Krauss {
     }
 }
 
+/// `f64::floor` without the libm call it compiles to on baseline x86-64 (no SSE4.1 `roundsd`),
+/// where it was a tenth of the simulator's time. Identical to `f64::floor` for every finite value
+/// below 2^52 in magnitude (the truncation is then exact); others go to `f64::floor`.
+#[inline]
+fn floor(x: f64) -> f64 {
+    if x.abs() < 4_503_599_627_370_496.0 {
+        let t = x as i64 as f64;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x.floor()
+    }
+}
+
 /// `MSCFModel::brakeGap` for the semi-implicit Euler update and zero headway: the distance covered
 /// while braking from `speed` with `decel` in whole steps of `dt`.
 pub fn brake_gap(speed: f64, decel: f64, dt: f64) -> f64 {
     let speed_reduction = decel * dt;
-    let steps = (speed / speed_reduction).floor();
+    let steps = floor(speed / speed_reduction);
     (steps * speed - speed_reduction * steps * (steps + 1.0) / 2.0) * dt
 }
 
@@ -172,12 +201,50 @@ pub fn stop_speed_euler(gap: f64, decel: f64, tau: f64, dt: f64) -> f64 {
     let b = decel * dt;
     let t = tau;
     let s = dt;
-    let n = (0.5
-        - ((t + ((s * s) + (4.0 * ((s * ((2.0 * g / b) - t)) + (t * t)))).sqrt() * -0.5) / s))
-        .floor();
+    let n = floor(
+        0.5 - ((t + ((s * s) + (4.0 * ((s * ((2.0 * g / b) - t)) + (t * t)))).sqrt() * -0.5) / s),
+    );
     let h = 0.5 * n * (n - 1.0) * b * s + n * b * t;
     let r = (g - h) / (n * s + t);
     n * b + r
+}
+
+#[cfg(test)]
+mod floor_tests {
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn floor_matches_std(x in prop::num::f64::ANY) {
+            let (a, b) = (super::floor(x), x.floor());
+            prop_assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) || (a == 0.0 && b == 0.0), "{x}: {a} vs {b}");
+        }
+
+        #[test]
+        fn far_leader_shortcut_is_exact(
+            gap in 0.0f64..400.0,
+            speed in 0.0f64..40.0,
+            leader_speed in 0.0f64..40.0,
+            decel in prop::sample::select(vec![4.5f64, 3.0, 7.5]),
+            leader_decel in prop::sample::select(vec![4.5f64, 2.0, 9.0]),
+            tau in prop::sample::select(vec![1.0f64, 0.5, 1.6]),
+            near in -3.0f64..3.0,
+        ) {
+            let k = super::Krauss { decel, tau, ..super::Krauss::from_vtype(&crate::config::VehicleType::default()) };
+            // Uniform gaps, and gaps within 3 m of where the shortcut starts.
+            let free = speed + k.accel * 0.1;
+            let edge = k.min_gap + free * (free / (2.0 * decel) + tau) + near;
+            for gap in [gap, edge] {
+                let l = crate::car_following::LeaderInfo { gap, speed: leader_speed, decel: leader_decel };
+                prop_assert_eq!(k.follow_speed(speed, &l, 0.1).to_bits(), k.follow_speed_full(speed, &l, 0.1).to_bits());
+            }
+        }
+
+        #[test]
+        fn floor_matches_std_in_the_range_used(x in -1e6f64..1e6) {
+            prop_assert_eq!(super::floor(x), x.floor());
+        }
+    }
 }
 
 impl CarFollowing for Krauss {

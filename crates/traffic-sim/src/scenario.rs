@@ -27,6 +27,12 @@ pub struct ScenarioConfig {
     /// the start reach the road end (1000 m at 13.89 m/s takes 72 s), so the ego starts in steady
     /// traffic.
     pub warm_up: f64,
+    /// `Some(s)`: on a backend that can ([`Backend::prefill`]), the first `warm_up - s` seconds of
+    /// the warm-up are not simulated but filled in directly ([`Simulation::prefill`]), and only the
+    /// last `s` seconds are simulated, so that dawdling and lane changes act before the ego
+    /// appears. Default 10 s: it cuts the per-episode warm-up from 800 steps to 100 with the same
+    /// traffic statistics (tested in `tests/warm_up.rs`). `None` simulates the whole warm-up.
+    pub warm_up_settle: Option<f64>,
     /// The ego's lane.
     pub ego_lane: usize,
     /// The ego's front-bumper position, m (the paper's 50 m buffer at the road start).
@@ -46,6 +52,7 @@ impl Default for ScenarioConfig {
     fn default() -> Self {
         Self {
             warm_up: 80.0,
+            warm_up_settle: Some(10.0),
             ego_lane: 0,
             ego_position: 50.0,
             ego_speed: 13.89,
@@ -63,6 +70,9 @@ impl ScenarioConfig {
     /// Checks every field against the road of `sim`.
     pub fn validate(&self, sim: &SimConfig) -> Result<()> {
         check_range("scenario.warm_up", self.warm_up, 0.0, 1e5)?;
+        if let Some(settle) = self.warm_up_settle {
+            check_range("scenario.warm_up_settle", settle, 0.0, 1e5)?;
+        }
         if self.ego_lane >= sim.road.lanes {
             return Err(SimError::UnknownLane {
                 lane: self.ego_lane,
@@ -194,8 +204,11 @@ impl<B: Backend> EgoEpisode<B> {
         self.seed = seed;
         self.sim.reset(seed)?;
         let cfg = *self.sim.config();
-        let warm_steps = (sc.warm_up / cfg.dt).round() as u64;
-        self.sim.advance(warm_steps)?;
+        let simulated = match sc.warm_up_settle {
+            Some(settle) if settle < sc.warm_up && self.sim.prefill(sc.warm_up - settle)? => settle,
+            _ => sc.warm_up,
+        };
+        self.sim.advance((simulated / cfg.dt).round() as u64)?;
         let ego_rear = sc.ego_position - cfg.ego.length;
         let ahead = match sc.leader {
             Some(l) => sc.ego_position + l.gap + cfg.traffic.length,

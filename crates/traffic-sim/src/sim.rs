@@ -421,6 +421,86 @@ impl Simulation {
         id
     }
 
+    /// Fills the empty road with the traffic that `seconds` of inflow would have left on it, in
+    /// a few microseconds instead of `seconds / dt` steps.
+    ///
+    /// Arrivals are drawn backwards in time with the flow's own per-step probability, random lane
+    /// and speed factor (from the inflow stream). A vehicle of age `t` stands at `desired speed x
+    /// t` from the road start, unless it would have caught up with the vehicle ahead: then it
+    /// follows at that vehicle's speed `v` with Krauss's equilibrium gap `min_gap + tau v`.
+    /// Vehicles that end up past the road end have left; those that no longer fit at the start
+    /// wait in the insertion queue. Dawdling and lane changes are not modelled, so simulate a few seconds
+    /// afterwards to let them act (the scenario's `warm_up_settle`). Fails if the road is not
+    /// empty.
+    pub fn prefill(&mut self, seconds: f64) -> Result<()> {
+        if !(seconds.is_finite() && seconds >= 0.0) {
+            return Err(invalid("prefill seconds", "must be finite and >= 0"));
+        }
+        if self.vehicle_count() > 0 {
+            return Err(SimError::Placement("prefill needs an empty road".into()));
+        }
+        let dt = self.cfg.dt;
+        let p = self.cfg.flow.rate * dt;
+        let vt = self.cfg.traffic;
+        let road_end = self.cfg.road.length;
+        let steps = (seconds / dt).round() as u64;
+        if p > 0.0 {
+            for k in 1..=steps {
+                if self.flow_rng.random::<f64>() >= p {
+                    continue;
+                }
+                let lane = self.flow_rng.random_range(0..self.lanes.len());
+                let factor = self.draw_speed_factor();
+                self.stats.generated += 1;
+                let desired = (self.cfg.road.speed_limit * factor).min(vt.max_speed);
+                // Inserted with its rear at the road start, then free driving for k steps. Kept
+                // even if that is past the road end: behind a slower leader it may not be.
+                let pos = vt.length + desired * k as f64 * dt;
+                self.push_vehicle(lane, pos, desired, vt.length, factor, Control::Model);
+                self.stats.inserted += 1;
+            }
+        }
+        for l in 0..self.lanes.len() {
+            let lane = &mut self.lanes[l];
+            let mut keep = lane.len();
+            for i in 1..lane.len() {
+                let (ahead, rest) = lane.split_at_mut(i);
+                let leader = ahead[i - 1];
+                let v = &mut rest[0];
+                let room = leader.rear() - vt.min_gap - vt.tau * v.speed;
+                if v.pos > room {
+                    v.speed = v.speed.min(leader.speed);
+                    v.pos = leader.rear() - vt.min_gap - vt.tau * v.speed;
+                }
+                v.next_speed = v.speed;
+                if v.pos < v.length {
+                    keep = i;
+                    break;
+                }
+            }
+            // Whoever did not fit is still waiting at the start, front-most first.
+            for i in keep..self.lanes[l].len() {
+                let speed_factor = self.lanes[l][i].max_speed / self.cfg.road.speed_limit;
+                self.stats.inserted -= 1;
+                if self.pending.len() < self.cfg.flow.max_pending {
+                    self.pending.push_back(Pending {
+                        lane: l,
+                        speed_factor,
+                    });
+                } else {
+                    self.stats.dropped += 1;
+                }
+            }
+            let lane = &mut self.lanes[l];
+            lane.truncate(keep);
+            let before = lane.len();
+            lane.retain(|v| v.pos < road_end);
+            self.stats.arrived += (before - lane.len()) as u64;
+        }
+        self.step = steps;
+        Ok(())
+    }
+
     /// Takes every model-driven vehicle whose front lies in `[from, to]` off `lane` (used to clear
     /// room for a scenario's own vehicles after a warm-up). Returns how many were removed.
     pub fn clear_region(&mut self, lane: usize, from: f64, to: f64) -> Result<usize> {
