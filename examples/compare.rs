@@ -17,7 +17,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use lanechange::eval::controllers::{self, CONTROLLER_NAMES};
-use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
+use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
 use lanechange::eval::record::EpisodeResult;
@@ -56,7 +56,18 @@ struct Args {
     /// Train three PASAC seeds (300,000 steps each) into checkpoints/ first.
     #[arg(long)]
     train: bool,
+    /// Traffic simulator: `embedded` (default) or `sumo` (needs `--features sumo`).
+    #[arg(long, default_value = "embedded")]
+    backend: BackendKind,
+    /// Episodes per density for the long-run collision rate of PASAC and MPC (the first
+    /// `--episodes` of them are the table's); 0 or at most `--episodes` skips it.
+    #[arg(long, default_value_t = 500)]
+    collision_episodes: usize,
 }
+
+/// Controllers whose collision rate is also measured over `--collision-episodes`: the two the
+/// paper compares (the baselines would double the run time).
+const LONG_RUN: [&str; 2] = ["pasac", "tlacc"];
 
 fn default_checkpoints() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir("checkpoints")
@@ -89,6 +100,8 @@ fn run(args: &Args) -> Result<(), String> {
         }
         None => EnvConfig::default(),
     };
+    let mut base = base;
+    base.backend = args.backend;
     for &d in &args.densities {
         let mut cfg = base;
         cfg.sim.flow.rate = d;
@@ -139,6 +152,7 @@ fn run(args: &Args) -> Result<(), String> {
             .map_err(|e| e.to_string())?,
     );
     let mut all: Vec<EpisodeResult> = Vec::new();
+    let mut long_run: Vec<EpisodeResult> = Vec::new();
     let mut per_seed: Vec<Summary> = Vec::new();
     for &density in &args.densities {
         let mut env = base;
@@ -159,6 +173,19 @@ fn run(args: &Args) -> Result<(), String> {
                     run_episodes(&env, &make, &seeds, args.threads).map_err(|e| e.to_string())?;
                 if name == "pasac" {
                     per_seed.push(Summary::from_episodes(&res).map_err(|e| e.to_string())?);
+                }
+                if LONG_RUN.contains(&name.as_str()) && args.collision_episodes > args.episodes {
+                    bar.set_message(format!("{name} at {density} veh/s, long run"));
+                    let extra: Vec<u64> = (args.episodes..args.collision_episodes)
+                        .map(|i| episode_seed(args.seed, density, i))
+                        .collect();
+                    let more = run_episodes(&env, &make, &extra, args.threads)
+                        .map_err(|e| e.to_string())?;
+                    long_run.extend(res.iter().chain(&more).map(|r| EpisodeResult {
+                        decision_ns: Vec::new(),
+                        trace: None,
+                        ..r.clone()
+                    }));
                 }
                 all.extend(res);
                 bar.inc(1);
@@ -219,6 +246,14 @@ fn run(args: &Args) -> Result<(), String> {
             report::render_seed_table(&aggregates, &summaries, &opts)
         );
     }
+    let collision_rates = report::collision_rows(&long_run);
+    if !collision_rates.is_empty() {
+        println!(
+            "Collision rate over {} episodes per density (PASAC pooled over its training seeds)\n{}",
+            args.collision_episodes,
+            report::render_collision_table(&collision_rates)
+        );
+    }
     let compute = report::compute_rows(&all);
     println!(
         "Per-decision compute time (this run)\n{}",
@@ -232,13 +267,20 @@ fn run(args: &Args) -> Result<(), String> {
         episodes: args.episodes,
         densities: args.densities.clone(),
         controllers: names.clone(),
-        backend: "embedded".into(),
+        backend: "ndarray".into(),
+        traffic_backend: args.backend.name().into(),
+        collision_episodes: if collision_rates.is_empty() {
+            0
+        } else {
+            args.collision_episodes
+        },
         checkpoints: checkpoints
             .iter()
             .map(|p| p.display().to_string())
             .collect(),
     };
-    let results = ResultsFile::new(settings, &all, aggregates);
+    let mut results = ResultsFile::new(settings, &all, aggregates);
+    results.collision_rates = collision_rates;
     report::write_results_json(&args.out.join("results.json"), &results)
         .map_err(|e| e.to_string())?;
     figures(args, &base, &tlacc, &checkpoints, &summaries)?;

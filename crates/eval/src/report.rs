@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::metrics::{
     DecisionTimeStats, SeedAggregate, Summary, find_summary, reward_difference_pct, summarize,
+    wilson_interval,
 };
 use crate::record::EpisodeResult;
 
@@ -649,6 +650,95 @@ pub fn render_compute_table(rows: &[ComputeRow]) -> String {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Long-run collision rate
+// ---------------------------------------------------------------------------------------------
+
+/// The collision rate of one controller at one density over many episodes (PASAC pooled over its
+/// training seeds), with the Wilson 95% interval: a rate such as the paper's 0.2% needs hundreds
+/// of episodes to mean anything.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionRow {
+    /// Controller name.
+    pub controller: String,
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes that ended in a collision.
+    pub collisions: usize,
+    /// `collisions / episodes`, %.
+    pub rate_pct: f64,
+    /// Wilson 95% interval, lower end, %.
+    pub ci_low_pct: f64,
+    /// Wilson 95% interval, upper end, %.
+    pub ci_high_pct: f64,
+}
+
+/// One [`CollisionRow`] per (controller, density) in `results`, in order of appearance.
+pub fn collision_rows(results: &[EpisodeResult]) -> Vec<CollisionRow> {
+    let mut rows: Vec<CollisionRow> = Vec::new();
+    for r in results {
+        let at = rows
+            .iter()
+            .position(|c| c.controller == r.controller && same_density(c.density, r.density));
+        let at = at.unwrap_or_else(|| {
+            rows.push(CollisionRow {
+                controller: r.controller.clone(),
+                density: r.density,
+                episodes: 0,
+                collisions: 0,
+                rate_pct: 0.0,
+                ci_low_pct: 0.0,
+                ci_high_pct: 0.0,
+            });
+            rows.len() - 1
+        });
+        rows[at].episodes += 1;
+        rows[at].collisions += usize::from(r.collided);
+    }
+    for row in &mut rows {
+        let (lo, hi) = wilson_interval(row.collisions, row.episodes);
+        row.rate_pct = 100.0 * row.collisions as f64 / row.episodes as f64;
+        row.ci_low_pct = 100.0 * lo;
+        row.ci_high_pct = 100.0 * hi;
+    }
+    rows
+}
+
+/// The long-run collision table.
+pub fn render_collision_table(rows: &[CollisionRow]) -> String {
+    let mut t = TextTable::new(
+        &[
+            "Controller",
+            "Density (veh/s)",
+            "Episodes",
+            "Collisions",
+            "Rate (%)",
+            "95% CI (Wilson, %)",
+        ],
+        &[
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ],
+    );
+    for r in rows {
+        t.row(vec![
+            controller_label(&r.controller),
+            format!("{:.2}", r.density),
+            r.episodes.to_string(),
+            r.collisions.to_string(),
+            format!("{:.2}", r.rate_pct),
+            format!("[{:.2}, {:.2}]", r.ci_low_pct, r.ci_high_pct),
+        ]);
+    }
+    t.render()
+}
+
+// ---------------------------------------------------------------------------------------------
 // CSV
 // ---------------------------------------------------------------------------------------------
 
@@ -732,6 +822,12 @@ pub struct Settings {
     pub controllers: Vec<String>,
     /// Name of the burn backend PASAC ran on.
     pub backend: String,
+    /// The traffic simulator (`embedded` or `sumo`).
+    #[serde(default)]
+    pub traffic_backend: String,
+    /// Episodes per controller and density behind [`ResultsFile::collision_rates`].
+    #[serde(default)]
+    pub collision_episodes: usize,
     /// Checkpoint files used.
     pub checkpoints: Vec<String>,
 }
@@ -815,6 +911,9 @@ pub struct ResultsFile {
     pub compute_time: Vec<ComputeRow>,
     /// Every episode, without traces or per-decision times.
     pub episodes: Vec<EpisodeRow>,
+    /// Collision rates over [`Settings::collision_episodes`] episodes (empty if not measured).
+    #[serde(default)]
+    pub collision_rates: Vec<CollisionRow>,
     /// The paper's numbers, for side-by-side comparison.
     pub paper: PaperReference,
 }
@@ -847,6 +946,7 @@ impl ResultsFile {
             seed_aggregates,
             compute_time: compute_rows(results),
             episodes: results.iter().map(EpisodeRow::from).collect(),
+            collision_rates: Vec::new(),
             paper: PaperReference::default(),
         }
     }
@@ -905,6 +1005,26 @@ mod tests {
             decision_ns: vec![1_000 * (seed + 1), 2_000],
             trace: Some(vec![]),
         }
+    }
+
+    #[test]
+    fn collision_rows_pool_and_bound_by_hand() {
+        let mut eps: Vec<EpisodeResult> = (0..500)
+            .map(|i| ep("pasac", 0.2, i, -50.0, 13.0, 0, i < 3))
+            .collect();
+        eps.extend((0..500).map(|i| ep("tlacc", 0.2, i, -50.0, 13.0, 0, false)));
+        let rows = collision_rows(&eps);
+        assert_eq!(rows.len(), 2);
+        assert_eq!((rows[0].episodes, rows[0].collisions), (500, 3));
+        assert!((rows[0].rate_pct - 0.6).abs() < 1e-12);
+        // 0 of n: the Wilson upper end is z^2 / (n + z^2) = 3.8415 / 503.8415 = 0.7624%.
+        assert_eq!(rows[1].collisions, 0);
+        assert!(
+            (rows[1].ci_high_pct - 0.7624).abs() < 1e-3,
+            "{}",
+            rows[1].ci_high_pct
+        );
+        assert!(render_collision_table(&rows).contains("500"));
     }
 
     /// PASAC rewards -20/-30 (mean -25), MPC -30/-50 (mean -40) at 0.11; PASAC and MPC at 0.2;

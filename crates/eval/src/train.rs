@@ -25,6 +25,13 @@ pub struct TrainConfig {
     pub env: EnvConfig,
     /// PASAC's hyperparameters (Table 2 defaults).
     pub pasac: PasacConfig,
+    /// Let the learner bootstrap through the road end (store it as a truncation), although the
+    /// environment reports it as a termination. Default `true`. Every step's reward is negative,
+    /// so if reaching the end of the 1000 m section were the end of the world, finishing sooner
+    /// would pay: the first runs learned to speed (21 m/s against the 13.89 m/s set point) and
+    /// ran into leaders (5-11% collisions). The road end is an artefact of the test section, not
+    /// a state in which driving stops, so its value is the value of driving on.
+    pub bootstrap_at_road_end: bool,
 }
 
 impl Default for TrainConfig {
@@ -35,6 +42,7 @@ impl Default for TrainConfig {
             checkpoint_every: 50_000,
             env: EnvConfig::default(),
             pasac: PasacConfig::default(),
+            bootstrap_at_road_end: true,
         }
     }
 }
@@ -130,13 +138,15 @@ pub fn train(
             change_lane: action.discrete == 1,
         })?;
         let next = s.obs.normalized(&scale);
+        let road_end = cfg.bootstrap_at_road_end
+            && matches!(s.info.status, traffic_sim::EpisodeStatus::ReachedEnd);
         agent.observe(Transition {
             obs: &obs,
             action: &action,
             reward: s.reward as f32,
             next_obs: &next,
-            terminated: s.terminated,
-            truncated: s.truncated,
+            terminated: s.terminated && !road_end,
+            truncated: s.truncated || road_end,
         });
         for _ in 0..agent.config().gradient_steps {
             let Some(u) = agent.update() else { break };
