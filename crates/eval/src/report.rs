@@ -1306,6 +1306,8 @@ mod tests {
             densities: vec![0.11, 0.05, 0.2],
             controllers: vec!["pasac".into(), "tlacc".into(), "acc".into()],
             backend: "ndarray".into(),
+            traffic_backend: "embedded".into(),
+            collision_episodes: 0,
             checkpoints: vec!["checkpoints/seed1.mpk".into()],
         };
         let agg = SeedAggregate::from_summaries(&[s[1].clone(), s[1].clone()]).unwrap();

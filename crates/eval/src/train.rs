@@ -23,14 +23,15 @@ pub struct TrainConfig {
     pub checkpoint_every: u64,
     /// The environment (training density 0.11 veh/s).
     pub env: EnvConfig,
-    /// PASAC's hyperparameters (Table 2 defaults).
+    /// PASAC's hyperparameters (Table 2 defaults; learned alpha was tried and collapsed at 300k
+    /// steps, see RESULTS.md, "Training choices").
     pub pasac: PasacConfig,
     /// Let the learner bootstrap through the road end (store it as a truncation), although the
-    /// environment reports it as a termination. Default `true`. Every step's reward is negative,
-    /// so if reaching the end of the 1000 m section were the end of the world, finishing sooner
-    /// would pay: the first runs learned to speed (21 m/s against the 13.89 m/s set point) and
-    /// ran into leaders (5-11% collisions). The road end is an artefact of the test section, not
-    /// a state in which driving stops, so its value is the value of driving on.
+    /// environment reports it as a termination. Default `false`. Every step's reward is negative,
+    /// so a terminal road end rewards finishing sooner: PASAC runs with fixed alpha learned to
+    /// speed (up to 21 m/s against the 13.89 m/s set point) and ran into leaders. Bootstrapping
+    /// removes that incentive, but in 100k-step trials (RESULTS.md, "Training choices") it made
+    /// every variant crawl (0.6-8 m/s) instead, so it stays an option.
     pub bootstrap_at_road_end: bool,
 }
 
@@ -42,7 +43,7 @@ impl Default for TrainConfig {
             checkpoint_every: 50_000,
             env: EnvConfig::default(),
             pasac: PasacConfig::default(),
-            bootstrap_at_road_end: true,
+            bootstrap_at_road_end: false,
         }
     }
 }

@@ -46,6 +46,34 @@ pub enum SimError {
     /// A malformed platoon trajectory file or row.
     #[error("platoon input: {0}")]
     PlatoonInput(String),
+    /// No working SUMO binary was found (feature `sumo`).
+    #[error("SUMO not found: {hint}")]
+    SumoNotFound {
+        /// Where it was looked for and how to install it.
+        hint: String,
+    },
+    /// SUMO could not be started, or its scenario files could not be written (feature `sumo`).
+    #[error("cannot launch SUMO: {0}")]
+    SumoLaunch(String),
+    /// SUMO answered a TraCI command with an error or "not implemented" status.
+    #[error("TraCI command 0x{command:02x} failed ({status}): {message}")]
+    Traci {
+        /// The TraCI command id.
+        command: u8,
+        /// `error` or `not implemented`.
+        status: &'static str,
+        /// SUMO's own description.
+        message: String,
+    },
+    /// A TraCI reply that does not parse: truncated, wrong type or wrong command.
+    #[error("malformed TraCI reply: {0}")]
+    TraciProtocol(String),
+    /// The SUMO process closed the connection or exited.
+    #[error("SUMO crashed or closed the connection: {0}")]
+    SumoCrashed(String),
+    /// SUMO did not accept the connection or answer within the timeout.
+    #[error("timed out waiting for SUMO: {0}")]
+    Timeout(String),
 }
 
 /// Result alias of the crate.

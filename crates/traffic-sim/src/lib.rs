@@ -52,6 +52,8 @@ pub mod platoon;
 pub mod scenario;
 pub mod sensing;
 pub mod sim;
+#[cfg(feature = "sumo")]
+pub mod sumo;
 
 pub use backend::Backend;
 pub use car_following::{CarFollowModel, CarFollowing, CarFollowingKind, LeaderInfo};

@@ -4,6 +4,7 @@
 
 use std::io::{Read, Write};
 
+use crate::backend::Backend;
 use crate::config::{EgoConfig, FlowConfig, LaneChangeConfig, RoadConfig, SimConfig, VehicleType};
 use crate::error::{Result, SimError};
 use crate::sim::{Control, Simulation, VehicleId, VehicleSpec};
@@ -126,7 +127,21 @@ pub fn write_rows<W: Write>(mut w: W, rows: &[PlatoonRow]) -> Result<()> {
 /// Replays a platoon: the leader (the vehicle without `gap_to_leader_m`) is driven by the speeds of
 /// its rows, every other vehicle starts from its first row and is simulated by Krauss. Returns one
 /// row per vehicle per leader step, ordered by step and then by first appearance in `rows`.
+///
+/// Runs on the embedded simulator with [`platoon_config`]; [`replay_on`] runs it on any backend.
 pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
+    let mut sim = Simulation::new(platoon_config(), 0)?;
+    replay_on(&mut sim, rows)
+}
+
+/// [`replay`] on any backend, which should run [`platoon_config`] (one lane, no inflow, the
+/// reference vType). The backend is reset (seed 0) first. The leader is an externally controlled
+/// vehicle driven by [`Backend::set_speed`] before every step; the followers are model-driven with
+/// speed factor 1. Vehicles are placed with [`Backend::add_vehicle`] and
+/// [`Backend::flush_insertions`]: on a backend that inserts during a step (SUMO) that step is the
+/// first row's step, as in SUMO's reference run, so every vehicle must start at the leader's first
+/// row there.
+pub fn replay_on<B: Backend + ?Sized>(sim: &mut B, rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
     let err = |m: String| SimError::PlatoonInput(m);
     let mut order: Vec<&str> = Vec::new();
     for r in rows {
@@ -166,8 +181,8 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
         }
     }
     let first_step = leader_rows[0].step;
-    let cfg = platoon_config();
-    let mut sim = Simulation::new(cfg, 0)?;
+    let cfg = *sim.config();
+    sim.reset(0)?;
     // Vehicles in input order, each with its sim id once it is on the road.
     let mut ids: Vec<(&str, Option<VehicleId>)> = order.iter().map(|n| (*n, None)).collect();
     let first_row = |name: &str| {
@@ -185,8 +200,9 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
             {
                 sim.set_speed(id, lr.speed_mps)?;
             }
-            sim.step();
+            sim.step()?;
         }
+        let mut placed_any = false;
         // Place vehicles whose first row is at this step.
         for (name, id) in ids.iter_mut() {
             if id.is_some() {
@@ -215,6 +231,19 @@ pub fn replay(rows: &[PlatoonRow]) -> Result<Vec<PlatoonRow>> {
                 speed_factor: Some(1.0),
             });
             *id = Some(placed.map_err(|e| err(format!("{name}: {e}")))?);
+            placed_any = true;
+        }
+        if placed_any {
+            let before = sim.steps();
+            sim.flush_insertions()?;
+            if k > 0 && sim.steps() != before {
+                return Err(err(format!(
+                    "the {} backend inserts vehicles during a step, so every vehicle must start \
+                     at the leader's first row (step {first_step}), not at step {}",
+                    sim.name(),
+                    lr.step
+                )));
+            }
         }
         for (name, id) in &ids {
             let Some(id) = *id else { continue };

@@ -1,0 +1,56 @@
+//! Cross-validation of the two traffic backends: TLACC over the same 20 episode seeds at the
+//! training density, in the embedded simulator and in real SUMO (feature `sumo`; install SUMO
+//! with `scripts/install-sumo.sh`).
+//!
+//! The two backends do not produce the same traffic from a seed (SUMO draws from its own random
+//! streams and its traffic changes lanes with LC2013, not MOBIL), so the comparison is between
+//! the episode statistics, with tolerances justified in RESULTS.md ("Both backends"). On the
+//! embedded simulator six sets of 20 seeds gave TLACC mean speeds of 13.135-13.211 m/s and 0-3 lane
+//! changes per set. The ego's speed is pinned by the 12.89 m/s leader placed in front of it, so the
+//! backends' means must agree within 0.3 m/s (2%, four times that range, leaving room for SUMO's
+//! own traffic); lane changes are rare at 0.11 veh/s, so their totals must agree within 5.
+#![cfg(feature = "sumo")]
+
+use lanechange_eval::controllers;
+use lanechange_eval::env::{BackendKind, EnvConfig};
+use lanechange_eval::runner::{episode_seed, run_episodes};
+use tlacc_mpc::TlaccConfig;
+
+#[test]
+fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
+    let seeds: Vec<u64> = (0..20).map(|i| episode_seed(2024, 0.11, i)).collect();
+    let tlacc = TlaccConfig::default();
+    let mut stats = Vec::new();
+    for backend in [BackendKind::Embedded, BackendKind::Sumo] {
+        let mut cfg = EnvConfig::with_density(0.11);
+        cfg.backend = backend;
+        let make = || controllers::build("tlacc", &cfg, &tlacc, None);
+        let res = run_episodes(&cfg, &make, &seeds, 2).unwrap();
+        let n = res.len() as f64;
+        let collisions = res.iter().filter(|r| r.collided).count();
+        let speed = res.iter().map(|r| r.avg_speed).sum::<f64>() / n;
+        let changes: usize = res.iter().map(|r| r.lane_changes).sum();
+        let reached = res.iter().filter(|r| !r.collided && !r.truncated).count();
+        println!(
+            "{}: collisions {collisions}, speed {speed:.3}, lane changes {changes}, reached end {reached}",
+            backend.name()
+        );
+        assert_eq!(collisions, 0, "{} collisions", backend.name());
+        assert_eq!(
+            reached,
+            20,
+            "{}: every episode reaches the road end",
+            backend.name()
+        );
+        stats.push((speed, changes));
+    }
+    let ((se, ce), (ss, cs)) = (stats[0], stats[1]);
+    assert!(
+        (se - ss).abs() < 0.3,
+        "mean speed embedded {se} vs sumo {ss}"
+    );
+    assert!(
+        ce.abs_diff(cs) <= 5,
+        "lane changes embedded {ce} vs sumo {cs}"
+    );
+}
