@@ -1,5 +1,6 @@
 //! The lane-change environment of the paper (section 3): Gymnasium-style `reset` / `step` over
-//! the embedded traffic simulator, the state of eq. (11), the hybrid action of eq. (12) and the
+//! a traffic backend ([`BackendKind`]: the embedded simulator by default, real SUMO with the cargo
+//! feature `sumo`), the state of eq. (11), the hybrid action of eq. (12) and the
 //! reward of eqs. (13)-(16).
 
 use serde::{Deserialize, Serialize};

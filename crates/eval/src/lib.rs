@@ -2,9 +2,9 @@
 //!
 //! The paper's lane-change experiment, composed from the workspace's crates:
 //! [`env::LaneChangeEnv`] (state eq. 11, hybrid action eq. 12, reward eqs. 13-16 over the
-//! embedded traffic simulator), the [`controllers`] compared (PASAC, TLACC-MPC, ACC only, a
-//! rule-based lane changer), the episode [`runner`], PASAC [`train`]ing, and the metrics, tables
-//! and figures of Tables 3-4 and Figures 3-6.
+//! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
+//! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
+//! [`train`]ing, and the metrics, tables and figures of Tables 3-4 and Figures 3-6.
 //!
 //! ```
 //! use lanechange_eval::controllers::TlaccController;

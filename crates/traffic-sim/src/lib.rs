@@ -16,8 +16,12 @@
 //!   minGap subtracted (SUMO's `getLeader` subtracts it; Krauss uses the gap minus minGap inside).
 //! - **Sensing** of the six neighbours ([`Neighbours`]) and **collision** detection for every
 //!   externally controlled vehicle.
-//! - **Episodes** for one ego ([`EgoEpisode`]): warm-up, the paper's typical start, end at the road
-//!   end, a collision or a time limit.
+//! - **Episodes** for one ego ([`EgoEpisode`]): warm-up (mostly prefilled, see
+//!   [`Simulation::prefill`]), the paper's typical start, end at the road end, a collision or a
+//!   time limit.
+//! - **Backends**: [`Backend`] is what an episode needs from a simulator; the embedded
+//!   [`Simulation`] implements it, and so does real SUMO over TraCI (`sumo::SumoBackend`, cargo
+//!   feature `sumo`).
 //! - **Determinism**: one seed drives everything; the same seed and commands give bit-identical
 //!   trajectories.
 //!
