@@ -79,9 +79,9 @@ fn on_path(name: &str) -> Option<PathBuf> {
 }
 
 impl SumoOptions {
-    /// The SUMO binary: [`SumoOptions::binary`] if set, else `SUMO_BINARY`, else
-    /// `<repo>/.venv-sumo/bin/sumo`, else `sumo` on `PATH`; [`SimError::SumoNotFound`] (naming
-    /// `scripts/install-sumo.sh`) when none exists.
+    /// The SUMO binary: [`SumoOptions::binary`] if set, else `SUMO_BINARY` (which must then
+    /// exist), else `<repo>/.venv-sumo/bin/sumo`, else `sumo` on `PATH`;
+    /// [`SimError::SumoNotFound`] (naming `scripts/install-sumo.sh`) when none exists.
     pub fn find_binary(&self) -> Result<PathBuf> {
         let mut tried = Vec::new();
         if let Some(b) = &self.binary {
@@ -91,11 +91,15 @@ impl SumoOptions {
             tried.push(format!("SumoOptions::binary {}", b.display()));
         } else {
             if let Some(env) = std::env::var_os("SUMO_BINARY") {
+                // An explicit choice that does not exist is an error, not a reason to run
+                // another SUMO than the one asked for.
                 let p = PathBuf::from(env);
                 if is_file(&p) {
                     return Ok(p);
                 }
-                tried.push(format!("SUMO_BINARY={}", p.display()));
+                return Err(SimError::SumoNotFound {
+                    hint: format!("SUMO_BINARY={} is not a file; {INSTALL_HINT}", p.display()),
+                });
             }
             let venv = PathBuf::from(REPO_VENV_SUMO);
             if is_file(&venv) {
