@@ -96,6 +96,37 @@ pub struct VehicleSpec {
     pub speed_factor: Option<f64>,
 }
 
+impl VehicleSpec {
+    /// Checks the position (the whole vehicle on the road), the speed and the speed factor
+    /// against `cfg`, on every backend alike; returns the vehicle's length.
+    pub(crate) fn validate(&self, cfg: &SimConfig) -> Result<f64> {
+        let length = match self.control {
+            Control::Model => cfg.traffic.length,
+            _ => cfg.ego.length,
+        };
+        if !self.pos.is_finite() || self.pos < length || self.pos > cfg.road.length {
+            return Err(SimError::Placement(format!(
+                "front position {} outside [{length}, {}]",
+                self.pos, cfg.road.length
+            )));
+        }
+        if !self.speed.is_finite() || self.speed < 0.0 {
+            return Err(SimError::Placement(format!(
+                "speed {} must be finite and >= 0",
+                self.speed
+            )));
+        }
+        if let Some(f) = self.speed_factor
+            && !(f.is_finite() && f > 0.0)
+        {
+            return Err(SimError::Placement(format!(
+                "speed factor {f} must be finite and > 0"
+            )));
+        }
+        Ok(length)
+    }
+}
+
 /// Counters over the episode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SimStats {
@@ -325,29 +356,9 @@ impl Simulation {
     /// overlap a vehicle already there.
     pub fn add_vehicle(&mut self, spec: VehicleSpec) -> Result<VehicleId> {
         self.check_lane(spec.lane)?;
-        let length = match spec.control {
-            Control::Model => self.cfg.traffic.length,
-            _ => self.cfg.ego.length,
-        };
-        if !spec.pos.is_finite() || spec.pos < length || spec.pos > self.cfg.road.length {
-            return Err(SimError::Placement(format!(
-                "front position {} outside [{length}, {}]",
-                spec.pos, self.cfg.road.length
-            )));
-        }
-        if !spec.speed.is_finite() || spec.speed < 0.0 {
-            return Err(SimError::Placement(format!(
-                "speed {} must be finite and >= 0",
-                spec.speed
-            )));
-        }
+        let length = spec.validate(&self.cfg)?;
         let factor = match (spec.speed_factor, spec.control) {
-            (Some(f), _) if f.is_finite() && f > 0.0 => f,
-            (Some(f), _) => {
-                return Err(SimError::Placement(format!(
-                    "speed factor {f} must be finite and > 0"
-                )));
-            }
+            (Some(f), _) => f,
             (None, Control::Model) => self.draw_speed_factor(),
             (None, _) => 1.0,
         };

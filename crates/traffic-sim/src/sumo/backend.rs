@@ -870,30 +870,7 @@ impl Backend for SumoBackend {
     fn add_vehicle(&mut self, spec: VehicleSpec) -> Result<VehicleId> {
         self.check_lane(spec.lane)?;
         let external = spec.control != Control::Model;
-        let length = if external {
-            self.cfg.ego.length
-        } else {
-            self.cfg.traffic.length
-        };
-        if !spec.pos.is_finite() || spec.pos < length || spec.pos > self.cfg.road.length {
-            return Err(SimError::Placement(format!(
-                "front position {} outside [{length}, {}]",
-                spec.pos, self.cfg.road.length
-            )));
-        }
-        if !spec.speed.is_finite() || spec.speed < 0.0 {
-            return Err(SimError::Placement(format!(
-                "speed {} must be finite and >= 0",
-                spec.speed
-            )));
-        }
-        if let Some(f) = spec.speed_factor
-            && !(f.is_finite() && f > 0.0)
-        {
-            return Err(SimError::Placement(format!(
-                "speed factor {f} must be finite and > 0"
-            )));
-        }
+        let length = spec.validate(&self.cfg)?;
         let id = self.vehicles.len() as VehicleId;
         let name = format!("v{id}");
         let (vtype, arrival) = if external {
