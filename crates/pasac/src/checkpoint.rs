@@ -10,7 +10,7 @@
 //! | 8 | networks length `N` (`u64`) |
 //! | 8 | optimiser length `P` (`u64`, 0 when absent) |
 //! | `H` | JSON header: crate version, config, observation width, action space, seed, counters, temperature |
-//! | `N` | burn record (burnpack) of [`Networks`]: actor, twin Q, V, target V |
+//! | `N` | burn record (burnpack) of [`Networks`](crate::nets::Networks): actor, twin Q, V, target V |
 //! | `P` | Adam moments, `f32`, actor then critic then value, each tensor's first then second moment |
 //! | 8 | FNV-1a 64 checksum of everything before it |
 //!
