@@ -243,9 +243,10 @@ impl Drop for ScenarioDir {
 /// `--insertion-checks collision` makes SUMO insert a vehicle added over TraCI wherever it does not
 /// overlap another one, as the embedded simulator places it (by default SUMO also delays the
 /// insertion until the vehicle and its follower could brake safely); the flow keeps all checks
-/// (`insertionChecks="all"`). `--collision.action warn` keeps colliding vehicles on the road (the episode decides what a
-/// collision means), `--collision.mingap-factor 0` makes a collision an actual overlap (as on the
-/// embedded simulator), `--time-to-teleport -1` stops SUMO from teleporting vehicles out of jams.
+/// (`insertionChecks="all"`). `--collision.action warn` keeps colliding vehicles on the road (the
+/// episode decides what a collision means), `--collision.mingap-factor 0` makes a collision an
+/// actual overlap (as on the embedded simulator), `--time-to-teleport -1` stops SUMO from
+/// teleporting vehicles out of jams.
 pub fn base_args(cfg: &SimConfig, files: &ScenarioDir, extra: &[String]) -> Vec<String> {
     let mut a: Vec<String> = [
         "-n",
