@@ -27,11 +27,12 @@ pub struct TrainConfig {
     /// steps, see RESULTS.md, "Training choices").
     pub pasac: PasacConfig,
     /// Let the learner bootstrap through the road end (store it as a truncation), although the
-    /// environment reports it as a termination. Default `false`. Every step's reward is negative,
-    /// so a terminal road end rewards finishing sooner: PASAC runs with fixed alpha learned to
-    /// speed (up to 21 m/s against the 13.89 m/s set point) and ran into leaders. Bootstrapping
-    /// removes that incentive, but in 100k-step trials (RESULTS.md, "Training choices") it made
-    /// every variant crawl (0.6-8 m/s) instead, so it stays an option.
+    /// environment reports it as a termination. Default `false` (the paper's episode). Every
+    /// step's reward is negative, so a terminal road end rewards finishing sooner: the Table 2
+    /// runs learned to speed (up to 21 m/s against the 13.89 m/s set point) and ran into leaders.
+    /// Bootstrapping removes that incentive; with alpha 0.005 it cut the collisions four- to
+    /// six-fold (`configs/bootstrap-alpha0.005.toml`, RESULTS.md "A tuned variant"), with alpha
+    /// 0.05 the policies crawled.
     pub bootstrap_at_road_end: bool,
 }
 
