@@ -264,15 +264,13 @@ impl<B: Backend> EgoEpisode<B> {
             .iter()
             .find(|c| c.vehicle == self.ego)
             .copied();
+        let read = self.read_ego();
         if let Some(c) = collision {
-            // The ego may already be gone (SUMO removes colliders); keep its last state then.
-            if let Ok(state) = self.sim.vehicle(self.ego) {
-                self.ego_state = state;
-            }
+            // A backend may have taken a collider off the road: then the last state stands.
             self.status = EpisodeStatus::Collision(c);
             return Ok(self.status);
         }
-        self.read_ego()?;
+        read?;
         self.status = if self.ego_state.pos >= self.sim.config().road.length {
             EpisodeStatus::ReachedEnd
         } else if self.elapsed() >= self.scenario.time_limit - 1e-9 {

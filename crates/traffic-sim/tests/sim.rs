@@ -480,3 +480,27 @@ fn time_limit_truncates() {
     assert_eq!(ep.status(), EpisodeStatus::TimeLimit);
     assert_eq!(n + 1, 50);
 }
+
+#[test]
+fn regression_collision_step_reports_the_overlap_in_the_neighbours() {
+    // After the step that collides, the episode's cached neighbours must be those of that step
+    // (the negative gap the reward sees), not the step before's.
+    let cfg = SimConfig {
+        flow: FlowConfig {
+            rate: 0.0,
+            ..FlowConfig::default()
+        },
+        ..SimConfig::default()
+    };
+    let mut ep = EgoEpisode::new(cfg, ScenarioConfig::default(), 3).unwrap();
+    let mut status = EpisodeStatus::Running;
+    while status == EpisodeStatus::Running {
+        status = ep.step(2.6, None).unwrap();
+    }
+    let EpisodeStatus::Collision(c) = status else {
+        panic!("expected a collision, got {status:?}");
+    };
+    let n = ep.neighbours().unwrap();
+    assert!(n.own.leader.gap < 0.0, "gap {}", n.own.leader.gap);
+    assert!((n.own.leader.gap - c.gap).abs() < 1e-12);
+}
