@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use crate::controllers::Controller;
 use crate::env::{EnvConfig, LaneChangeEnv};
-use crate::error::{Result, invalid};
+use crate::error::{EvalError, Result, invalid};
 use crate::record::{EpisodeResult, StepRecord};
 
 /// The seed of evaluation episode `index` at flow `density` under `base_seed`. Evaluation seeds
@@ -75,7 +75,8 @@ pub fn run_episode(
 }
 
 /// Runs the episodes of `seeds` with controllers made by `make` (one per thread) on up to
-/// `threads` threads. Results come back in the order of `seeds`.
+/// `threads` threads. Results come back in the order of `seeds`. An episode whose backend process
+/// fails ([`traffic_sim::SimError::is_backend_failure`]) is replayed once on a new backend.
 pub fn run_episodes<F>(
     env_cfg: &EnvConfig,
     make: &F,
@@ -97,9 +98,20 @@ where
                 s.spawn(move || -> Result<Vec<EpisodeResult>> {
                     let mut ctrl = make()?;
                     let mut env = LaneChangeEnv::new(*env_cfg, part[0])?;
-                    part.iter()
-                        .map(|&seed| run_episode(&mut env, ctrl.as_mut(), seed, false))
-                        .collect()
+                    let mut out = Vec::with_capacity(part.len());
+                    for &seed in part {
+                        let r = match run_episode(&mut env, ctrl.as_mut(), seed, false) {
+                            // A crashed SUMO loses the episode, not the run: a new backend
+                            // replays it from its seed (same seed, same traffic), once.
+                            Err(EvalError::Sim(e)) if e.is_backend_failure() => {
+                                env = LaneChangeEnv::new(*env_cfg, seed)?;
+                                run_episode(&mut env, ctrl.as_mut(), seed, false)?
+                            }
+                            r => r?,
+                        };
+                        out.push(r);
+                    }
+                    Ok(out)
                 })
             })
             .collect();

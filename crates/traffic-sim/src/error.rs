@@ -76,6 +76,14 @@ pub enum SimError {
     Timeout(String),
 }
 
+impl SimError {
+    /// Whether the simulator process itself failed (a remote backend crashed or went silent),
+    /// as opposed to a bad request: the episode is lost, a new backend can replay it.
+    pub fn is_backend_failure(&self) -> bool {
+        matches!(self, Self::SumoCrashed(_) | Self::Timeout(_))
+    }
+}
+
 /// Result alias of the crate.
 pub type Result<T> = std::result::Result<T, SimError>;
 
@@ -109,4 +117,17 @@ pub(crate) fn check_positive(field: &'static str, value: f64) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SimError;
+
+    #[test]
+    fn only_process_failures_count_as_backend_failures() {
+        assert!(SimError::SumoCrashed("reset".into()).is_backend_failure());
+        assert!(SimError::Timeout("no reply".into()).is_backend_failure());
+        assert!(!SimError::UnknownVehicle(3).is_backend_failure());
+        assert!(!SimError::TraciProtocol("short".into()).is_backend_failure());
+    }
 }
