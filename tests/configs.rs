@@ -1,13 +1,13 @@
 //! The training configs committed under `configs/` parse as `TrainConfig` and say what their
 //! names say, so that RESULTS.md's commands keep working.
 
-use lanechange_eval::train::TrainConfig;
+use lanechange::eval::train::TrainConfig;
 
 #[test]
 fn bootstrap_alpha_config_parses_and_differs_from_table_2_only_where_named() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/bootstrap-alpha0.005.toml"
+        "/configs/bootstrap-alpha0.005.toml"
     );
     let text = std::fs::read_to_string(path).unwrap();
     let cfg: TrainConfig = toml::from_str(&text).unwrap();
