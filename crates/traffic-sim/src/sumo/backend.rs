@@ -130,6 +130,11 @@ pub struct SumoBackend {
     ego_min_gap: f64,
 }
 
+/// Held from picking a port until SUMO has accepted our connection on it. Without it two threads
+/// launching at once can be handed the same free port: one SUMO then fails to bind it and the
+/// other thread's client connects to the first thread's SUMO (and is reset when that one exits).
+static LAUNCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn free_port() -> Result<u16> {
     let l = TcpListener::bind((Ipv4Addr::LOCALHOST, 0))
         .map_err(|e| SimError::SumoLaunch(format!("finding a free port: {e}")))?;
@@ -169,6 +174,8 @@ impl SumoBackend {
         let (binary, home) = resolve_binary(&found);
         let files = ScenarioDir::create(&sim)?;
         let args = files::base_args(&sim, &files, &opts.extra_args);
+        // A poisoned lock only means another launch panicked; the port logic is still sound.
+        let launching = LAUNCH.lock().unwrap_or_else(|e| e.into_inner());
         let port = free_port()?;
         let log = std::fs::File::create(&files.log)
             .map_err(|e| SimError::SumoLaunch(format!("creating the SUMO log: {e}")))?;
@@ -199,6 +206,7 @@ impl SumoBackend {
         })?;
         let mut process = Process(child);
         let stream = Self::connect(&mut process, port, opts.connect_timeout, &files)?;
+        drop(launching);
         let conn = Connection::new(stream, opts.read_timeout)?;
         let mut me = Self {
             traffic_min_gap: files::traffic_min_gap(&sim),
