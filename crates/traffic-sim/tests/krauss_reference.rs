@@ -3,26 +3,11 @@
 //! each follower's first row, and must reproduce every follower at every step within 1e-6 m/s and
 //! 1e-6 m.
 
-use std::fs::File;
-
 use traffic_sim::platoon::{PlatoonRow, read_rows, replay};
 
-fn reference() -> Vec<PlatoonRow> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/sumo_krauss_platoon.csv"
-    );
-    read_rows(File::open(path).expect("reference CSV is committed")).expect("reference CSV parses")
-}
+mod common;
 
-fn input_of(reference: &[PlatoonRow]) -> Vec<PlatoonRow> {
-    let mut seen = std::collections::HashSet::new();
-    reference
-        .iter()
-        .filter(|r| r.vehicle == "leader" || seen.insert(r.vehicle.clone()))
-        .cloned()
-        .collect()
-}
+use common::{input_of, reference};
 
 #[test]
 fn reference_has_the_documented_shape() {

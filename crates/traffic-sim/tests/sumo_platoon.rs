@@ -5,29 +5,13 @@
 //! 1e-6 m and 1e-6 m/s.
 #![cfg(feature = "sumo")]
 
-use std::fs::File;
-
 use traffic_sim::Backend;
-use traffic_sim::platoon::{PlatoonRow, platoon_config, read_rows, replay, replay_on};
+use traffic_sim::platoon::{PlatoonRow, platoon_config, replay, replay_on};
 use traffic_sim::sumo::{SumoBackend, SumoOptions};
 
-fn reference() -> Vec<PlatoonRow> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/sumo_krauss_platoon.csv"
-    );
-    read_rows(File::open(path).expect("reference CSV is committed")).expect("reference CSV parses")
-}
+mod common;
 
-/// The leader's rows and each follower's first row: all a replay may see.
-fn input_of(reference: &[PlatoonRow]) -> Vec<PlatoonRow> {
-    let mut seen = std::collections::HashSet::new();
-    reference
-        .iter()
-        .filter(|r| r.vehicle == "leader" || seen.insert(r.vehicle.clone()))
-        .cloned()
-        .collect()
-}
+use common::{input_of, reference};
 
 /// Largest position, speed and gap differences, after checking that the rows line up.
 fn max_errors(got: &[PlatoonRow], want: &[PlatoonRow]) -> (f64, f64, f64) {
