@@ -25,6 +25,7 @@ use lanechange::eval::report::{self, ResultsFile, Settings, TableOptions};
 use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
 use lanechange::tlacc_mpc::TlaccConfig;
+use lanechange::traffic_sim::SafetyChecks;
 
 #[derive(Parser)]
 #[command(about = "Compare PASAC with TLACC-MPC and baselines (the paper's Tables 3-4, Figs. 3-6)")]
@@ -63,6 +64,12 @@ struct Args {
     /// `--episodes` of them are the table's); 0 or at most `--episodes` skips it.
     #[arg(long, default_value_t = 500)]
     collision_episodes: usize,
+    /// SUMO's TraCI safety checks on every controller's commands (the ego's speed capped at the
+    /// Krauss safe speed, lane changes into unsafe gaps dropped): `on` (the default, as SUMO
+    /// runs a TraCI-driven vehicle) or `off` (every command carried out as given). Overrides
+    /// `safety` in `--config`.
+    #[arg(long, value_parser = ["on", "off"])]
+    safety_checks: Option<String>,
 }
 
 /// Controllers whose collision rate is also measured over `--collision-episodes`: the two the
@@ -102,6 +109,11 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let mut base = base;
     base.backend = args.backend;
+    match args.safety_checks.as_deref() {
+        Some("on") => base.safety = SafetyChecks::sumo_default(),
+        Some(_) => base.safety = SafetyChecks::default(),
+        None => {}
+    }
     for &d in &args.densities {
         let mut cfg = base;
         cfg.sim.flow.rate = d;
@@ -269,6 +281,7 @@ fn run(args: &Args) -> Result<(), String> {
         controllers: names.clone(),
         backend: "ndarray".into(),
         traffic_backend: args.backend.name().into(),
+        safety_checks: base.safety,
         collision_episodes: if collision_rates.is_empty() {
             0
         } else {

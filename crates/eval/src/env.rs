@@ -6,7 +6,8 @@
 use serde::{Deserialize, Serialize};
 use tlacc_mpc::State;
 use traffic_sim::{
-    Backend, EgoEpisode, EpisodeStatus, LaneNeighbours, ScenarioConfig, SimConfig, Simulation,
+    Backend, EgoEpisode, EpisodeStatus, LaneNeighbours, SafetyChecks, ScenarioConfig, SimConfig,
+    Simulation,
 };
 
 use crate::error::{Result, invalid};
@@ -16,10 +17,15 @@ use crate::reward::{RewardConfig, RewardTerms};
 pub const OBS_DIM: usize = 10;
 
 /// Everything that defines the environment.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+///
+/// The default is the paper's set-up as SUMO runs it: besides the paper's road, traffic and
+/// reward, the ego gets the safety checks SUMO applies to a vehicle driven over TraCI
+/// ([`EnvConfig::safety`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct EnvConfig {
-    /// Road, traffic and ego (flow 0.11 veh/s by default: the paper's training density).
+    /// Road, traffic and ego (flow 0.11 veh/s by default: the paper's training density). Its
+    /// `ego.safety` must stay off: the environment sets it from [`EnvConfig::safety`].
     pub sim: SimConfig,
     /// Warm-up, typical start, time limit.
     pub scenario: ScenarioConfig,
@@ -29,6 +35,25 @@ pub struct EnvConfig {
     pub obs: ObsScale,
     /// Which traffic simulator runs the episodes.
     pub backend: BackendKind,
+    /// The simulator's checks on the ego's commands. Default [`SafetyChecks::sumo_default`]:
+    /// what SUMO applies to a vehicle driven over TraCI unless its speed and lane-change modes
+    /// are changed (the speed capped at the Krauss safe speed behind the leader, lane changes
+    /// into unsafe gaps dropped). The paper ran SUMO and does not say it switched them off.
+    /// `SafetyChecks::default()` carries out every command as given.
+    pub safety: SafetyChecks,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            sim: SimConfig::default(),
+            scenario: ScenarioConfig::default(),
+            reward: RewardConfig::default(),
+            obs: ObsScale::default(),
+            backend: BackendKind::default(),
+            safety: SafetyChecks::sumo_default(),
+        }
+    }
 }
 
 /// Which traffic simulator runs the environment.
@@ -93,8 +118,23 @@ impl EnvConfig {
         cfg
     }
 
+    /// The simulator configuration the backend runs: [`EnvConfig::sim`] with the ego's checks
+    /// from [`EnvConfig::safety`].
+    pub fn sim_config(&self) -> SimConfig {
+        let mut sim = self.sim;
+        sim.ego.safety = self.safety;
+        sim
+    }
+
     /// Checks every part.
     pub fn validate(&self) -> Result<()> {
+        if self.sim.ego.safety != SafetyChecks::default() {
+            // One place decides; a second that could disagree would be silently overridden.
+            return Err(invalid(
+                "sim.ego.safety",
+                "set the ego's safety checks with `safety`, not `sim.ego.safety`",
+            ));
+        }
         self.sim.validate()?;
         self.scenario.validate(&self.sim)?;
         self.reward.validate()?;
@@ -264,7 +304,7 @@ impl LaneChangeEnv {
     /// Validates `cfg` and starts an episode with `seed`.
     pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
-        let backend = cfg.backend.launch(cfg.sim, seed)?;
+        let backend = cfg.backend.launch(cfg.sim_config(), seed)?;
         let episode = EgoEpisode::with_backend(backend, cfg.scenario, seed)?;
         let mut env = Self {
             cfg,

@@ -828,6 +828,9 @@ pub struct Settings {
     /// Episodes per controller and density behind [`ResultsFile::collision_rates`].
     #[serde(default)]
     pub collision_episodes: usize,
+    /// The simulator's safety checks on the ego's commands (off unless asked for).
+    #[serde(default)]
+    pub safety_checks: traffic_sim::SafetyChecks,
     /// Checkpoint files used.
     pub checkpoints: Vec<String>,
 }
@@ -1308,6 +1311,7 @@ mod tests {
             backend: "ndarray".into(),
             traffic_backend: "embedded".into(),
             collision_episodes: 0,
+            safety_checks: traffic_sim::SafetyChecks::sumo_default(),
             checkpoints: vec!["checkpoints/seed1.mpk".into()],
         };
         let agg = SeedAggregate::from_summaries(&[s[1].clone(), s[1].clone()]).unwrap();

@@ -38,6 +38,11 @@ pub trait CarFollowing {
     fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64)
     -> f64;
 
+    /// Highest speed for the next step from which the vehicle can still avoid a collision with
+    /// `leader`, before any acceleration limit: Krauss's `vsafe`, or for IDM the speed its
+    /// interaction term allows with no desired-speed limit. Used for SUMO-style safety checks.
+    fn safe_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64;
+
     /// Highest speed at which a vehicle may be inserted behind `leader`, or `None` if it may not be
     /// inserted at all (the gap is too small).
     fn insertion_speed(&self, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> Option<f64>;
@@ -100,6 +105,12 @@ impl CarFollowing for CarFollowModel {
         match self {
             Self::Krauss(m) => m.acceleration(speed, max_speed, leader, dt),
             Self::Idm(m) => m.acceleration(speed, max_speed, leader, dt),
+        }
+    }
+    fn safe_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
+        match self {
+            Self::Krauss(m) => m.safe_speed(speed, leader, dt),
+            Self::Idm(m) => m.safe_speed(speed, leader, dt),
         }
     }
     fn insertion_speed(&self, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64) -> Option<f64> {

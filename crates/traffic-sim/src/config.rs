@@ -189,6 +189,9 @@ pub struct EgoConfig {
     pub a_min: f64,
     /// Highest commanded acceleration, m/s² (paper: 2.6).
     pub a_max: f64,
+    /// Safety checks the simulator applies to the commands (off: commands are carried out as
+    /// given, which is what the paper's equations describe).
+    pub safety: SafetyChecks,
 }
 
 impl Default for EgoConfig {
@@ -197,7 +200,48 @@ impl Default for EgoConfig {
             length: 5.0,
             a_min: -4.5,
             a_max: 2.6,
+            safety: SafetyChecks::default(),
         }
+    }
+}
+
+/// The checks SUMO applies to a vehicle driven over TraCI, which a TraCI client gets unless it
+/// switches them off. Both backends implement them; both are off by default.
+///
+/// On the SUMO backend they are the vehicle's speed mode (bit 0) and lane-change mode (bits 8-9 =
+/// 3); the embedded simulator applies the same rules with its car-following model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SafetyChecks {
+    /// Cap the commanded speed at the car-following model's safe speed behind the current leader
+    /// (SUMO's speed mode bit 0, "regard safe speed"). The safe speed may brake harder than
+    /// `a_min`, as SUMO's does when bit 2 is off.
+    pub safe_speed: bool,
+    /// Carry out a requested lane change only if neither the vehicle behind its new leader nor its
+    /// new follower behind it would have to brake harder than the model's deceleration; otherwise
+    /// the request is dropped (SUMO's lane-change mode 768: respect the others' speed and brake
+    /// gaps, no speed adaptation).
+    pub safe_lane_change: bool,
+}
+
+impl SafetyChecks {
+    /// Both checks on: what a TraCI-driven SUMO vehicle gets by default.
+    pub fn sumo_default() -> Self {
+        Self {
+            safe_speed: true,
+            safe_lane_change: true,
+        }
+    }
+
+    /// SUMO's speed mode for these checks.
+    pub fn sumo_speed_mode(self) -> i32 {
+        i32::from(self.safe_speed)
+    }
+
+    /// SUMO's lane-change mode for these checks (TraCI requests only; the vehicle makes no changes
+    /// of its own).
+    pub fn sumo_lane_change_mode(self) -> i32 {
+        if self.safe_lane_change { 768 } else { 0 }
     }
 }
 

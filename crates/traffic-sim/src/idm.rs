@@ -125,6 +125,10 @@ impl CarFollowing for Idm {
         Some(lo)
     }
 
+    fn safe_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
+        (speed + self.raw_acceleration(speed, f64::INFINITY, Some(leader)) * dt).max(0.0)
+    }
+
     fn min_gap(&self) -> f64 {
         self.min_gap
     }

@@ -290,6 +290,17 @@ impl CarFollowing for Krauss {
         Some(v.min(max_speed))
     }
 
+    fn safe_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
+        self.max_safe_follow_speed(
+            leader.gap - self.min_gap,
+            speed,
+            leader.speed,
+            leader.decel,
+            dt,
+            false,
+        )
+    }
+
     fn min_gap(&self) -> f64 {
         self.min_gap
     }

@@ -16,6 +16,8 @@
 //!   minGap subtracted (SUMO's `getLeader` subtracts it; Krauss uses the gap minus minGap inside).
 //! - **Sensing** of the six neighbours ([`Neighbours`]) and **collision** detection for every
 //!   externally controlled vehicle.
+//! - **Safety checks** on the ego's commands as SUMO applies them over TraCI ([`SafetyChecks`]:
+//!   speed capped at the Krauss safe speed, unsafe lane changes dropped), off by default.
 //! - **Episodes** for one ego ([`EgoEpisode`]): warm-up (mostly prefilled, see
 //!   [`Simulation::prefill`]), the paper's typical start, end at the road end, a collision or a
 //!   time limit.
@@ -61,7 +63,9 @@ pub mod sumo;
 
 pub use backend::Backend;
 pub use car_following::{CarFollowModel, CarFollowing, CarFollowingKind, LeaderInfo};
-pub use config::{EgoConfig, FlowConfig, LaneChangeConfig, RoadConfig, SimConfig, VehicleType};
+pub use config::{
+    EgoConfig, FlowConfig, LaneChangeConfig, RoadConfig, SafetyChecks, SimConfig, VehicleType,
+};
 pub use error::{Result, SimError};
 pub use idm::Idm;
 pub use krauss::Krauss;

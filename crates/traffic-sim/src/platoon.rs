@@ -59,6 +59,7 @@ pub fn platoon_config() -> SimConfig {
             length: 5.0,
             a_min: -4.5,
             a_max: 2.6,
+            ..EgoConfig::default()
         },
         ..SimConfig::default()
     }

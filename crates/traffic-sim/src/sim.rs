@@ -142,6 +142,8 @@ pub struct SimStats {
     pub traffic_lane_changes: u64,
     /// Lane changes of externally controlled vehicles.
     pub external_lane_changes: u64,
+    /// Lane-change requests of externally controlled vehicles that the safety check dropped.
+    pub refused_lane_changes: u64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -635,9 +637,14 @@ impl Simulation {
 
     fn plan_speeds(&mut self, dt: f64) {
         let stochastic = self.model.is_stochastic();
+        let safe_speed = self.cfg.ego.safety.safe_speed;
         for lane in &mut self.lanes {
             let mut leader: Option<LeaderInfo> = None;
             for v in lane.iter_mut() {
+                let l = leader.map(|mut l| {
+                    l.gap -= v.pos;
+                    l
+                });
                 v.next_speed = match v.control {
                     Control::Model => {
                         let random = if stochastic {
@@ -645,15 +652,22 @@ impl Simulation {
                         } else {
                             0.0
                         };
-                        let l = leader.map(|mut l| {
-                            l.gap -= v.pos;
-                            l
-                        });
                         self.model
                             .next_speed(v.speed, v.max_speed, l.as_ref(), dt, random)
                     }
-                    Control::Acceleration => (v.speed + v.command * dt).max(0.0),
-                    Control::Speed => v.command.max(0.0),
+                    Control::Acceleration | Control::Speed => {
+                        let commanded = match v.control {
+                            Control::Acceleration => v.speed + v.command * dt,
+                            _ => v.command,
+                        };
+                        match l {
+                            Some(l) if safe_speed => {
+                                commanded.min(self.model.safe_speed(v.speed, &l, dt))
+                            }
+                            _ => commanded,
+                        }
+                        .max(0.0)
+                    }
                 };
                 // Stored with the leader's rear; the follower subtracts its own front.
                 leader = Some(LeaderInfo {
@@ -720,12 +734,39 @@ impl Simulation {
         target.insert(at, v);
     }
 
+    /// Whether moving `v` into `lane` leaves both it (behind its new leader) and its new
+    /// follower at least the standstill gap away and able to follow with at most the model's
+    /// deceleration.
+    fn lane_change_is_safe(&self, v: &Vehicle, lane: usize) -> bool {
+        let dt = self.cfg.dt;
+        let decel = self.model.max_decel();
+        let min_gap = self.model.min_gap();
+        // The gap test is needed on its own: near standstill any safe speed clamps to 0, which
+        // is never more than `decel * dt` below the current speed.
+        let can_follow = |speed: f64, leader: LeaderInfo| {
+            leader.gap >= min_gap && self.model.safe_speed(speed, &leader, dt) > speed - decel * dt
+        };
+        let target = &self.lanes[lane];
+        let idx = target.partition_point(|o| o.pos > v.pos);
+        let ahead_ok = idx == 0 || can_follow(v.speed, self.leader_info(&target[idx - 1], v.pos));
+        let behind_ok = target
+            .get(idx)
+            .is_none_or(|f| can_follow(f.speed, self.leader_info(v, f.pos)));
+        ahead_ok && behind_ok
+    }
+
     fn external_lane_changes(&mut self) {
+        let check = self.cfg.ego.safety.safe_lane_change;
         let mut changed = false;
         for l in 0..self.lanes.len() {
             let mut i = 0;
             while i < self.lanes[l].len() {
                 if let Some(to) = self.lanes[l][i].lane_request.take() {
+                    if check && !self.lane_change_is_safe(&self.lanes[l][i], to) {
+                        self.stats.refused_lane_changes += 1;
+                        i += 1;
+                        continue;
+                    }
                     self.move_vehicle(l, i, to);
                     self.stats.external_lane_changes += 1;
                     changed = true;

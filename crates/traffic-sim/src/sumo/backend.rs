@@ -96,7 +96,8 @@ enum Slot {
 ///
 /// - **Ids**: every vehicle gets a [`VehicleId`], counting from 0 after each reset: vehicles
 ///   added by [`Backend::add_vehicle`] and, on first sight, SUMO's own flow vehicles.
-/// - **Externally controlled vehicles** (ego) are added with speed mode 0 and lane-change mode 0.
+/// - **Externally controlled vehicles** (ego) are added with speed mode 0 and lane-change mode 0,
+///   or with the modes of [`crate::SafetyChecks`] when `ego.safety` asks for checks.
 ///   An acceleration command `a` (clipped to `[ego.a_min, ego.a_max]`) becomes `setSpeed(max(0,
 ///   v + a dt))` before each step, which SUMO then takes exactly (semi-implicit Euler), as the
 ///   embedded simulator's [`Control::Acceleration`]; a speed command is `setSpeed`. A lane-change
@@ -910,9 +911,11 @@ impl Backend for SumoBackend {
             self.pending_slots.push(Slot::Check);
         }
         if external {
-            self.pending.set_speed_mode(&name, 0);
+            let safety = self.cfg.ego.safety;
+            self.pending.set_speed_mode(&name, safety.sumo_speed_mode());
             self.pending_slots.push(Slot::Check);
-            self.pending.set_lane_change_mode(&name, 0);
+            self.pending
+                .set_lane_change_mode(&name, safety.sumo_lane_change_mode());
             self.pending_slots.push(Slot::Check);
         }
         let max_speed = factor.map(|f| {

@@ -1,4 +1,6 @@
 //! Shared by the platoon tests: the committed SUMO reference and what a replay may see of it.
+// Each test binary that includes this module uses only part of it.
+#![allow(dead_code)]
 
 use std::fs::File;
 
