@@ -8,22 +8,33 @@
 //! embedded simulator six sets of 20 seeds gave TLACC mean speeds of 13.135-13.211 m/s and 0-3 lane
 //! changes per set. The ego's speed is pinned by the 12.89 m/s leader placed in front of it, so the
 //! backends' means must agree within 0.3 m/s (2%, four times that range, leaving room for SUMO's
-//! own traffic); lane changes are rare at 0.11 veh/s, so their totals must agree within 5.
+//! own traffic); lane changes are rare at 0.11 veh/s, so their totals must agree within 5. Both
+//! with SUMO's TraCI safety checks on the ego (the environment's default) and without them; the
+//! spread above was measured without them, and with them the 100-episode means of RESULTS.md
+//! differ by 0.05 m/s between the backends (0.08 without).
 #![cfg(feature = "sumo")]
 
 use lanechange_eval::controllers;
 use lanechange_eval::env::{BackendKind, EnvConfig};
 use lanechange_eval::runner::{episode_seed, run_episodes};
 use tlacc_mpc::TlaccConfig;
+use traffic_sim::SafetyChecks;
 
 #[test]
 fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
+    for safety in [SafetyChecks::sumo_default(), SafetyChecks::default()] {
+        same_statistics(safety);
+    }
+}
+
+fn same_statistics(safety: SafetyChecks) {
     let seeds: Vec<u64> = (0..20).map(|i| episode_seed(2024, 0.11, i)).collect();
     let tlacc = TlaccConfig::default();
     let mut stats = Vec::new();
     for backend in [BackendKind::Embedded, BackendKind::Sumo] {
         let mut cfg = EnvConfig::with_density(0.11);
         cfg.backend = backend;
+        cfg.safety = safety;
         let make = || controllers::build("tlacc", &cfg, &tlacc, None);
         let res = run_episodes(&cfg, &make, &seeds, 2).unwrap();
         let n = res.len() as f64;
@@ -32,7 +43,8 @@ fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
         let changes: usize = res.iter().map(|r| r.lane_changes).sum();
         let reached = res.iter().filter(|r| !r.collided && !r.truncated).count();
         println!(
-            "{}: collisions {collisions}, speed {speed:.3}, lane changes {changes}, reached end {reached}",
+            "{} ({safety:?}): collisions {collisions}, speed {speed:.3}, lane changes {changes}, \
+             reached end {reached}",
             backend.name()
         );
         assert_eq!(collisions, 0, "{} collisions", backend.name());
@@ -47,10 +59,10 @@ fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
     let ((se, ce), (ss, cs)) = (stats[0], stats[1]);
     assert!(
         (se - ss).abs() < 0.3,
-        "mean speed embedded {se} vs sumo {ss}"
+        "{safety:?}: mean speed embedded {se} vs sumo {ss}"
     );
     assert!(
         ce.abs_diff(cs) <= 5,
-        "lane changes embedded {ce} vs sumo {cs}"
+        "{safety:?}: lane changes embedded {ce} vs sumo {cs}"
     );
 }
