@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release --example compare
 //! cargo run --release --example compare -- --controllers tlacc,acc --densities 0.11 --episodes 20
+//! cargo run --release --example compare -- --safety-checks off --checkpoint checkpoints/no-safety-checks/seed1/final.pasac
 //! ```
 //!
 //! Writes into `--out` (default `results/`): `table3.csv`, `table4.csv`, `results.json` (schema in
