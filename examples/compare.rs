@@ -67,7 +67,7 @@ struct Args {
     collision_episodes: usize,
     /// SUMO's TraCI safety checks on every controller's commands (the ego's speed capped at the
     /// Krauss safe speed, lane changes into unsafe gaps dropped): `on` (the default, as SUMO
-    /// runs a TraCI-driven vehicle) or `off` (every command carried out as given). Overrides
+    /// runs a TraCI-driven vehicle by default) or `off` (every command carried out as given). Overrides
     /// `safety` in `--config`.
     #[arg(long, value_parser = ["on", "off"])]
     safety_checks: Option<String>,
@@ -87,6 +87,29 @@ fn default_checkpoints() -> Vec<PathBuf> {
         .collect();
     v.sort();
     v
+}
+
+/// A checkpoint trained with other safety checks than the evaluation's is legitimate (to see
+/// what the checks do to a policy) but easy to do by accident: say so. `train` writes
+/// `train_config.json` beside its checkpoints; without one there is nothing to compare.
+fn warn_if_trained_otherwise(checkpoint: &Path, env: &EnvConfig) {
+    let Some(path) = checkpoint.parent().map(|d| d.join("train_config.json")) else {
+        return;
+    };
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return;
+    };
+    match serde_json::from_str::<TrainConfig>(&text) {
+        Ok(cfg) if cfg.env.safety != env.safety => eprintln!(
+            "warning: {} was trained with safety checks {:?} but is evaluated with {:?} \
+             (--safety-checks)",
+            checkpoint.display(),
+            cfg.env.safety,
+            env.safety
+        ),
+        Ok(_) => {}
+        Err(e) => eprintln!("warning: {}: {e}", path.display()),
+    }
 }
 
 fn run(args: &Args) -> Result<(), String> {
@@ -111,7 +134,7 @@ fn run(args: &Args) -> Result<(), String> {
     let mut base = base;
     base.backend = args.backend;
     match args.safety_checks.as_deref() {
-        Some("on") => base.safety = SafetyChecks::sumo_default(),
+        Some("on") => base.safety = SafetyChecks::on(),
         Some(_) => base.safety = SafetyChecks::default(),
         None => {}
     }
@@ -148,6 +171,7 @@ fn run(args: &Args) -> Result<(), String> {
         for c in &checkpoints {
             controllers::PasacController::load(c, &base)
                 .map_err(|e| format!("{}: {e}", c.display()))?;
+            warn_if_trained_otherwise(c, &base);
         }
     } else {
         checkpoints.clear();

@@ -30,7 +30,7 @@ fn bootstrap_alpha_config_parses_and_differs_from_table_2_only_where_named() {
 fn no_safety_checks_config_differs_from_the_default_only_in_the_checks() {
     let cfg = load("no-safety-checks.toml");
     let default = TrainConfig::default();
-    assert_eq!(default.env.safety, SafetyChecks::sumo_default());
+    assert_eq!(default.env.safety, SafetyChecks::on());
     assert_eq!(cfg.env.safety, SafetyChecks::default());
     let mut back = cfg.clone();
     back.env.safety = default.env.safety;

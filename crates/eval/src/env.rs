@@ -19,10 +19,10 @@ pub const OBS_DIM: usize = 10;
 /// Everything that defines the environment.
 ///
 /// The default is the paper's set-up as SUMO runs it: besides the paper's road, traffic and
-/// reward, the ego gets the safety checks SUMO applies to a vehicle driven over TraCI
+/// reward, the ego gets the safety checks of SUMO's default modes for a vehicle driven over TraCI
 /// ([`EnvConfig::safety`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Road, traffic and ego (flow 0.11 veh/s by default: the paper's training density). Its
     /// `ego.safety` must stay off: the environment sets it from [`EnvConfig::safety`].
@@ -35,11 +35,11 @@ pub struct EnvConfig {
     pub obs: ObsScale,
     /// Which traffic simulator runs the episodes.
     pub backend: BackendKind,
-    /// The simulator's checks on the ego's commands. Default [`SafetyChecks::sumo_default`]:
-    /// what SUMO applies to a vehicle driven over TraCI unless its speed and lane-change modes
-    /// are changed (the speed capped at the Krauss safe speed behind the leader, lane changes
-    /// into unsafe gaps dropped). The paper ran SUMO and does not say it switched them off.
-    /// `SafetyChecks::default()` carries out every command as given.
+    /// The simulator's checks on the ego's commands. Default [`SafetyChecks::on`]: the safety
+    /// part of what SUMO applies to a vehicle driven over TraCI unless its speed and lane-change
+    /// modes are changed (the speed capped at the Krauss safe speed behind the leader, lane
+    /// changes into unsafe gaps dropped). The paper ran SUMO and does not say it changed those
+    /// modes. `SafetyChecks::default()` carries out every command as given.
     pub safety: SafetyChecks,
 }
 
@@ -51,7 +51,7 @@ impl Default for EnvConfig {
             reward: RewardConfig::default(),
             obs: ObsScale::default(),
             backend: BackendKind::default(),
-            safety: SafetyChecks::sumo_default(),
+            safety: SafetyChecks::on(),
         }
     }
 }

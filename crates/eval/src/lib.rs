@@ -5,7 +5,7 @@
 //! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
 //! [`train`]ing, and the metrics, tables and figures of Tables 3-4 and Figures 3-6. By default the
-//! ego runs under the safety checks SUMO applies to a vehicle driven over TraCI
+//! ego runs under the safety checks of SUMO's default modes for a vehicle driven over TraCI
 //! ([`env::EnvConfig::safety`]).
 //!
 //! ```

@@ -828,7 +828,8 @@ pub struct Settings {
     /// Episodes per controller and density behind [`ResultsFile::collision_rates`].
     #[serde(default)]
     pub collision_episodes: usize,
-    /// The simulator's safety checks on the ego's commands (off unless asked for).
+    /// The simulator's safety checks on the ego's commands (files written before they existed
+    /// read as off, which is what those runs had).
     #[serde(default)]
     pub safety_checks: traffic_sim::SafetyChecks,
     /// Checkpoint files used.
@@ -1311,7 +1312,7 @@ mod tests {
             backend: "ndarray".into(),
             traffic_backend: "embedded".into(),
             collision_episodes: 0,
-            safety_checks: traffic_sim::SafetyChecks::sumo_default(),
+            safety_checks: traffic_sim::SafetyChecks::on(),
             checkpoints: vec!["checkpoints/seed1.mpk".into()],
         };
         let agg = SeedAggregate::from_summaries(&[s[1].clone(), s[1].clone()]).unwrap();

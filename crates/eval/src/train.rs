@@ -13,7 +13,7 @@ use crate::record::TrainLogRow;
 
 /// Everything a training run needs; saved as `train_config.json` beside its checkpoints.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     /// Environment steps (paper: 300,000).
     pub steps: u64,

@@ -10,8 +10,9 @@
 //! backends' means must agree within 0.3 m/s (2%, four times that range, leaving room for SUMO's
 //! own traffic); lane changes are rare at 0.11 veh/s, so their totals must agree within 5. Both
 //! with SUMO's TraCI safety checks on the ego (the environment's default) and without them; the
-//! spread above was measured without them, and with them the 100-episode means of RESULTS.md
-//! differ by 0.05 m/s between the backends (0.08 without).
+//! spread above was measured without them. With them, six sets of 20 seeds (`compare
+//! --controllers tlacc --densities 0.11 --episodes 20 --seed S`, S = 2024, 1..5) gave
+//! 12.96-13.04 m/s and 0-2 changes, so the same tolerances hold.
 #![cfg(feature = "sumo")]
 
 use lanechange_eval::controllers;
@@ -22,7 +23,7 @@ use traffic_sim::SafetyChecks;
 
 #[test]
 fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
-    for safety in [SafetyChecks::sumo_default(), SafetyChecks::default()] {
+    for safety in [SafetyChecks::on(), SafetyChecks::default()] {
         same_statistics(safety);
     }
 }

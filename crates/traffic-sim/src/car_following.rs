@@ -38,9 +38,12 @@ pub trait CarFollowing {
     fn acceleration(&self, speed: f64, max_speed: f64, leader: Option<&LeaderInfo>, dt: f64)
     -> f64;
 
-    /// Highest speed for the next step from which the vehicle can still avoid a collision with
-    /// `leader`, before any acceleration limit: Krauss's `vsafe`, or for IDM the speed its
-    /// interaction term allows with no desired-speed limit. Used for SUMO-style safety checks.
+    /// Highest speed for the next step that the model considers safe behind `leader`, used by
+    /// the SUMO-style safety checks ([`crate::SafetyChecks`]). Krauss: `vsafe`, the speed from
+    /// which the vehicle can still stop behind a leader braking at its deceleration, before the
+    /// acceleration limit. IDM has no such speed: it gives the speed its own acceleration allows
+    /// with no desired-speed limit (clamped to its acceleration limits, and with its headway),
+    /// which does not guarantee the absence of collisions.
     fn safe_speed(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64;
 
     /// Highest speed at which a vehicle may be inserted behind `leader`, or `None` if it may not be

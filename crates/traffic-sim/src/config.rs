@@ -205,28 +205,31 @@ impl Default for EgoConfig {
     }
 }
 
-/// The checks SUMO applies to a vehicle driven over TraCI, which a TraCI client gets unless it
-/// switches them off. Both backends implement them; both are off by default.
+/// Safety checks on the commands of externally controlled vehicles: the safety part of what SUMO
+/// applies to a vehicle driven over TraCI with its default modes (speed mode 31, lane-change mode
+/// 1621), without the rest of those modes (SUMO's own lane changes, speed adaptation to carry out
+/// a request, and the acceleration bounds, which the ego's `a_min`/`a_max` already are). Both
+/// backends implement them; both are off by default. Both fields must be given when deserialised.
 ///
-/// On the SUMO backend they are the vehicle's speed mode (bit 0) and lane-change mode (bits 8-9 =
-/// 3); the embedded simulator applies the same rules with its car-following model.
+/// On the SUMO backend they are speed mode 1 (bit 0) and lane-change mode 768 (bits 8-9 = 3); the
+/// embedded simulator applies the same rules with its car-following model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(deny_unknown_fields)]
 pub struct SafetyChecks {
     /// Cap the commanded speed at the car-following model's safe speed behind the current leader
     /// (SUMO's speed mode bit 0, "regard safe speed"). The safe speed may brake harder than
     /// `a_min`, as SUMO's does when bit 2 is off.
     pub safe_speed: bool,
-    /// Carry out a requested lane change only if neither the vehicle behind its new leader nor its
-    /// new follower behind it would have to brake harder than the model's deceleration; otherwise
-    /// the request is dropped (SUMO's lane-change mode 768: respect the others' speed and brake
-    /// gaps, no speed adaptation).
+    /// Carry out a requested lane change only if the vehicle, behind its new leader, and its new
+    /// follower, behind it, are at least the standstill gap apart and neither would have to brake
+    /// harder than the model's deceleration; otherwise the request is dropped (SUMO's lane-change
+    /// mode 768: respect the others' speed and brake gaps, no speed adaptation).
     pub safe_lane_change: bool,
 }
 
 impl SafetyChecks {
-    /// Both checks on: what a TraCI-driven SUMO vehicle gets by default.
-    pub fn sumo_default() -> Self {
+    /// Both checks on (the safety part of SUMO's default modes for a TraCI-driven vehicle).
+    pub fn on() -> Self {
         Self {
             safe_speed: true,
             safe_lane_change: true,

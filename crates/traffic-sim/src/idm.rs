@@ -143,6 +143,26 @@ mod tests {
     use super::*;
 
     #[test]
+    fn safe_speed_is_free_acceleration_far_away_and_braking_close_up() {
+        let m = Idm::highway_env();
+        let dt = 0.1;
+        // Far away the interaction term vanishes and no desired speed applies: v + a dt.
+        let far = LeaderInfo {
+            gap: 1e6,
+            speed: 10.0,
+            decel: 4.5,
+        };
+        assert!((m.safe_speed(10.0, &far, dt) - (10.0 + m.accel * dt)).abs() < 1e-6);
+        // Closing in on a stopped leader 5 m ahead at 15 m/s: it must brake.
+        let close = LeaderInfo {
+            gap: 5.0,
+            speed: 0.0,
+            decel: 4.5,
+        };
+        assert!(m.safe_speed(15.0, &close, dt) < 15.0);
+    }
+
+    #[test]
     fn free_road_acceleration_follows_the_formula() {
         let m = Idm::highway_env();
         // a (1 - (v/v0)^4) at v = v0/2: 3 * (1 - 1/16).

@@ -237,50 +237,21 @@ fn lane_change_into_a_wide_gap_is_carried_out() {
 }
 
 #[test]
-fn safety_checks_deserialise_field_by_field_and_default_off() {
-    let cfg: SimConfig =
-        serde_json::from_str(r#"{"ego": {"safety": {"safe_speed": true}}}"#).unwrap();
+fn safety_checks_deserialise_only_whole_and_default_off() {
+    let cfg: SimConfig = serde_json::from_str(
+        r#"{"ego": {"safety": {"safe_speed": true, "safe_lane_change": false}}}"#,
+    )
+    .unwrap();
     assert!(cfg.ego.safety.safe_speed);
     assert!(!cfg.ego.safety.safe_lane_change);
+    // Half a setting would leave the other half to a default that differs between the simulator
+    // (off) and the environment (on): refused, naming the missing field.
+    let err = serde_json::from_str::<SimConfig>(r#"{"ego": {"safety": {"safe_speed": true}}}"#)
+        .unwrap_err();
+    assert!(err.to_string().contains("safe_lane_change"), "{err}");
     assert_eq!(SimConfig::default().ego.safety, SafetyChecks::default());
-    assert_eq!(SafetyChecks::sumo_default().sumo_speed_mode(), 1);
-    assert_eq!(SafetyChecks::sumo_default().sumo_lane_change_mode(), 768);
-}
-
-/// The same checks on real SUMO (speed mode 1, lane-change mode 768).
-#[cfg(feature = "sumo")]
-mod on_sumo {
-    use super::*;
-    use traffic_sim::sumo::{SumoBackend, SumoOptions};
-
-    fn launch(cfg: SimConfig) -> SumoBackend {
-        SumoBackend::launch(cfg, &SumoOptions::default(), 1)
-            .expect("SUMO launches (install it with scripts/install-sumo.sh)")
-    }
-
-    #[test]
-    fn sumo_safe_speed_mode_drives_a_full_throttle_ego_like_krauss() {
-        let reference = common::reference();
-        let mut sumo = launch(with_safety(platoon_config(), SafetyChecks::sumo_default()));
-        let run = drive_f1_as_ego(&mut sumo, &reference);
-        assert_eq!(run.first_collision, None);
-        let err = max_speed_error(&run, &reference);
-        assert!(err < 1e-6, "ego on SUMO vs SUMO's f1: speed error {err}");
-        let mut unchecked = launch(platoon_config());
-        let run = drive_f1_as_ego(&mut unchecked, &reference);
-        let step = run
-            .first_collision
-            .expect("the unchecked ego collides on SUMO");
-        assert!((122..=125).contains(&step), "collision at step {step}");
-    }
-
-    #[test]
-    fn sumo_lane_change_mode_refuses_unsafe_changes_and_allows_safe_ones() {
-        let mut sumo = launch(two_lanes(CHECKED));
-        assert_eq!(change_next_to(&mut sumo, 92.0, 20.0), 0);
-        assert_eq!(change_next_to(&mut sumo, 108.0, 10.0), 0);
-        assert_eq!(change_next_to(&mut sumo, 60.0, 15.0), 1);
-        let mut unchecked = launch(two_lanes(SafetyChecks::default()));
-        assert_eq!(change_next_to(&mut unchecked, 92.0, 20.0), 1);
-    }
+    assert_eq!(SafetyChecks::on().sumo_speed_mode(), 1);
+    assert_eq!(SafetyChecks::on().sumo_lane_change_mode(), 768);
+    assert_eq!(SafetyChecks::default().sumo_speed_mode(), 0);
+    assert_eq!(SafetyChecks::default().sumo_lane_change_mode(), 0);
 }

@@ -305,7 +305,8 @@ impl SumoBackend {
     }
 
     /// Sets SUMO's speed mode of vehicle `id` (bit field; 0 disables every check, 31 is SUMO's
-    /// default), sent with the next step. Externally controlled vehicles start with 0.
+    /// default), sent with the next step. Externally controlled vehicles start with 0, or 1 when
+    /// `ego.safety.safe_speed` is set.
     pub fn set_speed_mode(&mut self, id: VehicleId, mode: i32) -> Result<()> {
         let name = self.get(id)?.name.clone();
         self.pending.set_speed_mode(&name, mode);
