@@ -116,15 +116,7 @@ impl Krauss {
 
     /// [`Krauss::follow_speed`] without the far-leader shortcut.
     fn follow_speed_full(&self, speed: f64, leader: &LeaderInfo, dt: f64) -> f64 {
-        let vsafe = self.max_safe_follow_speed(
-            leader.gap - self.min_gap,
-            speed,
-            leader.speed,
-            leader.decel,
-            dt,
-            false,
-        );
-        vsafe.min(speed + self.accel * dt)
+        CarFollowing::safe_speed(self, speed, leader, dt).min(speed + self.accel * dt)
     }
 
     /// The planned speed `vPos`: the follow speed behind `leader`, or free acceleration.
