@@ -8,11 +8,9 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use lanechange::eval::controllers;
 use lanechange::eval::env::EnvConfig;
 use lanechange::eval::runner::{episode_seed, run_episodes};
-use lanechange::tlacc_mpc::TlaccConfig;
 
 fn hundred_episodes(c: &mut Criterion) {
     let env = EnvConfig::with_density(0.11);
-    let tlacc = TlaccConfig::default();
     let ckpt = Path::new(env!("CARGO_MANIFEST_DIR")).join("checkpoints/seed1/final.pasac");
     let seeds: Vec<u64> = (0..100).map(|i| episode_seed(2024, 0.11, i)).collect();
     let mut group = c.benchmark_group("eval");
@@ -20,7 +18,7 @@ fn hundred_episodes(c: &mut Criterion) {
     group.bench_function("100_episodes_pasac_tlacc_0.11", |b| {
         b.iter(|| {
             for (name, ck) in [("pasac", Some(ckpt.as_path())), ("tlacc", None)] {
-                let make = || controllers::build(name, &env, &tlacc, ck);
+                let make = || controllers::build(name, &env, ck);
                 let res = run_episodes(&env, &make, &seeds, 2).expect("episodes run");
                 assert_eq!(res.len(), 100);
             }

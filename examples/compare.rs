@@ -21,12 +21,11 @@ use lanechange::eval::controllers::{self, CONTROLLER_NAMES};
 use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
-use lanechange::eval::record::EpisodeResult;
+use lanechange::eval::record::{EpisodeResult, TrainLogRow};
 use lanechange::eval::report::{self, ResultsFile, Settings, TableOptions};
 use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
-use lanechange::tlacc_mpc::TlaccConfig;
-use lanechange::traffic_sim::SafetyChecks;
+use lanechange::traffic_sim::{SafetyChecks, StartProtocol};
 
 #[derive(Parser)]
 #[command(about = "Compare PASAC with TLACC-MPC and baselines (the paper's Tables 3-4, Figs. 3-6)")]
@@ -177,7 +176,6 @@ fn run(args: &Args) -> Result<(), String> {
         checkpoints.clear();
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let tlacc = TlaccConfig::default();
     let jobs = args.densities.len()
         * names
             .iter()
@@ -205,9 +203,13 @@ fn run(args: &Args) -> Result<(), String> {
             };
             for ckpt in ckpts {
                 bar.set_message(format!("{name} at {density} veh/s"));
-                let make = || controllers::build(name, &env, &tlacc, ckpt);
-                let res =
+                let make = || controllers::build(name, &env, ckpt);
+                let mut res =
                     run_episodes(&env, &make, &seeds, args.threads).map_err(|e| e.to_string())?;
+                let ckpt_name = ckpt.map(|p| p.display().to_string());
+                for r in &mut res {
+                    r.checkpoint.clone_from(&ckpt_name);
+                }
                 if name == "pasac" {
                     per_seed.push(Summary::from_episodes(&res).map_err(|e| e.to_string())?);
                 }
@@ -216,8 +218,11 @@ fn run(args: &Args) -> Result<(), String> {
                     let extra: Vec<u64> = (args.episodes..args.collision_episodes)
                         .map(|i| episode_seed(args.seed, density, i))
                         .collect();
-                    let more = run_episodes(&env, &make, &extra, args.threads)
+                    let mut more = run_episodes(&env, &make, &extra, args.threads)
                         .map_err(|e| e.to_string())?;
+                    for r in &mut more {
+                        r.checkpoint.clone_from(&ckpt_name);
+                    }
                     long_run.extend(res.iter().chain(&more).map(|r| EpisodeResult {
                         decision_ns: Vec::new(),
                         trace: None,
@@ -291,6 +296,10 @@ fn run(args: &Args) -> Result<(), String> {
             report::render_collision_table(&collision_rates)
         );
     }
+    println!(
+        "Behaviour (PASAC pooled over its training seeds)\n{}",
+        report::render_behaviour_table(&summaries)
+    );
     let compute = report::compute_rows(&all);
     println!(
         "Per-decision compute time (this run)\n{}",
@@ -316,12 +325,13 @@ fn run(args: &Args) -> Result<(), String> {
             .iter()
             .map(|p| p.display().to_string())
             .collect(),
+        env: Some(base),
     };
     let mut results = ResultsFile::new(settings, &all, aggregates);
     results.collision_rates = collision_rates;
     report::write_results_json(&args.out.join("results.json"), &results)
         .map_err(|e| e.to_string())?;
-    figures(args, &base, &tlacc, &checkpoints, &summaries)?;
+    figures(args, &base, &checkpoints, &summaries)?;
     eprintln!(
         "wrote tables, results.json and figures to {}",
         args.out.display()
@@ -333,12 +343,14 @@ fn run(args: &Args) -> Result<(), String> {
 fn figures(
     args: &Args,
     base: &EnvConfig,
-    tlacc: &TlaccConfig,
     checkpoints: &[PathBuf],
     summaries: &[Summary],
 ) -> Result<(), String> {
+    // The paper names its typical initial condition for the illustrated episode: the figures
+    // start there whatever protocol the tables' episodes use.
     let mut env_cfg = *base;
     env_cfg.sim.flow.rate = report::TABLE3_DENSITY;
+    env_cfg.scenario.start = StartProtocol::Typical;
     let seed = episode_seed(args.seed, report::TABLE3_DENSITY, 0);
     let mut env = LaneChangeEnv::new(env_cfg, seed).map_err(|e| e.to_string())?;
     let mut traces: Vec<(String, EpisodeResult)> = Vec::new();
@@ -347,8 +359,7 @@ fn figures(
         which.insert(0, ("pasac", Some(c.as_path())));
     }
     for (name, ckpt) in which {
-        let mut ctrl =
-            controllers::build(name, &env_cfg, tlacc, ckpt).map_err(|e| e.to_string())?;
+        let mut ctrl = controllers::build(name, &env_cfg, ckpt).map_err(|e| e.to_string())?;
         let r = run_episode(&mut env, ctrl.as_mut(), seed, true).map_err(|e| e.to_string())?;
         traces.push((report::controller_label(name), r));
     }
@@ -361,6 +372,7 @@ fn figures(
         })
         .collect();
     let out = &args.out;
+    write_typical_csv(&out.join("typical_scenario.csv"), &traces)?;
     plots::plot_speed(&out.join("fig4_speed.png"), &named).map_err(|e| e.to_string())?;
     plots::plot_accel_jerk(&out.join("fig5_accel_jerk.png"), &named).map_err(|e| e.to_string())?;
     plots::plot_gap_and_lateral(
@@ -380,6 +392,7 @@ fn figures(
             ))
         })
         .collect();
+    write_training_csv(&out.join("training_curves.csv"), &logs)?;
     if !logs.is_empty() {
         let runs: Vec<TrainingRun<'_>> = logs
             .iter()
@@ -396,6 +409,78 @@ fn figures(
             .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+/// `typical_scenario.csv`: the data of Figures 4-6, one row per step and controller.
+fn write_typical_csv(path: &Path, traces: &[(String, EpisodeResult)]) -> Result<(), String> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    w.write_record([
+        "controller",
+        "time_s",
+        "speed",
+        "accel",
+        "jerk",
+        "gap_leader",
+        "lateral",
+        "lane",
+        "lane_change",
+    ])
+    .map_err(|e| e.to_string())?;
+    for (name, r) in traces {
+        for s in r.trace.iter().flatten() {
+            w.write_record([
+                name.clone(),
+                format!("{:.1}", s.t),
+                s.speed.to_string(),
+                s.accel.to_string(),
+                s.jerk.to_string(),
+                s.gap_leader.to_string(),
+                s.lateral.to_string(),
+                s.lane.to_string(),
+                u8::from(s.lane_change).to_string(),
+            ])
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    w.flush().map_err(|e| e.to_string())
+}
+
+/// `training_curves.csv`: the data of Figure 3, every training episode of every run.
+fn write_training_csv(path: &Path, logs: &[(String, Vec<TrainLogRow>)]) -> Result<(), String> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    w.write_record([
+        "run",
+        "step",
+        "episode",
+        "episode_reward",
+        "episode_steps",
+        "q_loss",
+        "v_loss",
+        "policy_loss",
+        "entropy",
+        "q_mean",
+        "collided",
+    ])
+    .map_err(|e| e.to_string())?;
+    for (run, rows) in logs {
+        for r in rows {
+            w.write_record([
+                run.clone(),
+                r.step.to_string(),
+                r.episode.to_string(),
+                r.episode_reward.to_string(),
+                r.episode_steps.to_string(),
+                r.q_loss.to_string(),
+                r.v_loss.to_string(),
+                r.policy_loss.to_string(),
+                r.entropy.to_string(),
+                r.q_mean.to_string(),
+                u8::from(r.collided).to_string(),
+            ])
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    w.flush().map_err(|e| e.to_string())
 }
 
 fn main() -> ExitCode {

@@ -1,19 +1,72 @@
-//! The training configs committed under `configs/` parse as `TrainConfig` and say what their
-//! names say, so that RESULTS.md's commands keep working.
+//! The configs committed under `configs/` parse (training configs as `TrainConfig`, `configs/eval/`
+//! as `EnvConfig`) and say what their names say, so that RESULTS.md's commands keep working.
 
+use lanechange::eval::env::{EnvConfig, FirstInputBound};
+use lanechange::eval::reward::GapCost;
 use lanechange::eval::train::TrainConfig;
-use lanechange::traffic_sim::SafetyChecks;
+use lanechange::traffic_sim::{LeaderDesiredSpeed, SafetyChecks, StartProtocol};
+
+fn text(name: &str) -> String {
+    let path = format!("{}/configs/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap()
+}
 
 fn load(name: &str) -> TrainConfig {
-    let path = format!("{}/configs/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    toml::from_str(&text).unwrap()
+    toml::from_str(&text(name)).unwrap()
+}
+
+fn load_env(name: &str) -> EnvConfig {
+    toml::from_str(&text(name)).unwrap()
+}
+
+/// The readings of sessions 1-3, written out field by field from RESULTS.md's description.
+fn capped_gaps_env() -> EnvConfig {
+    let mut env = EnvConfig::default();
+    env.reward.gap_cost = GapCost::Capped;
+    env.reward.gap_cap = 25.0;
+    env.reward.scale_per_s = 0.04;
+    env.reward.skip_change_penalty_at_acc_spacing = true;
+    env.scenario.start = StartProtocol::Typical;
+    env.scenario.leader.gap = 30.0;
+    env.scenario.leader.speed = 12.89;
+    env.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
+    env.mpc.first_input = FirstInputBound::Free;
+    env.mpc.min_change_interval_s = 0.0;
+    env
+}
+
+fn capped_gaps_training() -> TrainConfig {
+    TrainConfig {
+        env: capped_gaps_env(),
+        bootstrap_at_road_end: false,
+        ..TrainConfig::default()
+    }
 }
 
 #[test]
-fn bootstrap_alpha_config_parses_and_differs_from_table_2_only_where_named() {
+fn capped_gaps_configs_are_the_previous_reading() {
+    assert_eq!(load_env("eval/capped-gaps.toml"), capped_gaps_env());
+    assert_eq!(load("capped-gaps.toml"), capped_gaps_training());
+    // And they differ from today's default, which the checkpoints in checkpoints/seed* use.
+    assert_ne!(capped_gaps_env(), EnvConfig::default());
+}
+
+#[test]
+fn typical_start_config_selects_the_slow_leader_and_nothing_else() {
+    let env = load_env("eval/typical-start.toml");
+    let mut expected = EnvConfig::default();
+    expected.scenario.start = StartProtocol::Typical;
+    expected.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
+    expected.scenario.leader.speed = 12.89;
+    expected.scenario.leader.gap = 30.0;
+    assert_eq!(env, expected);
+    assert_eq!(EnvConfig::default().scenario.start, StartProtocol::Traffic);
+}
+
+#[test]
+fn bootstrap_alpha_config_differs_from_the_previous_table_2_only_where_named() {
     let cfg = load("bootstrap-alpha0.005.toml");
-    let table2 = TrainConfig::default();
+    let table2 = capped_gaps_training();
     assert!(cfg.bootstrap_at_road_end && !table2.bootstrap_at_road_end);
     assert_eq!(cfg.pasac.alpha, 0.005);
     assert_eq!(table2.pasac.alpha, 0.05);
@@ -27,12 +80,29 @@ fn bootstrap_alpha_config_parses_and_differs_from_table_2_only_where_named() {
 }
 
 #[test]
-fn no_safety_checks_config_differs_from_the_default_only_in_the_checks() {
+fn no_safety_checks_config_differs_from_the_previous_reading_only_in_the_checks() {
     let cfg = load("no-safety-checks.toml");
-    let default = TrainConfig::default();
-    assert_eq!(default.env.safety, SafetyChecks::on());
+    let previous = capped_gaps_training();
+    assert_eq!(previous.env.safety, SafetyChecks::on());
     assert_eq!(cfg.env.safety, SafetyChecks::default());
     let mut back = cfg.clone();
-    back.env.safety = default.env.safety;
-    assert_eq!(back, default);
+    back.env.safety = previous.env.safety;
+    assert_eq!(back, previous);
+}
+
+#[test]
+fn a_typo_at_any_level_is_an_error() {
+    for bad in [
+        "[reward]\nw_0 = 5",
+        "[reward.weights]\nw9 = 1",
+        "[obs]\ngapp = 1",
+        "[scenario]\nstrat = \"typical\"",
+        "[scenario.leader]\nspeeed = 1",
+        "[sim.road]\nlenght = 5",
+        "[mpc]\nfirst = \"free\"",
+        "[mpc.tlacc.mpc]\nhorizn = 5",
+    ] {
+        let err = toml::from_str::<EnvConfig>(bad).unwrap_err().to_string();
+        assert!(err.contains("unknown field"), "{bad}: {err}");
+    }
 }

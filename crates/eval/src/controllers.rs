@@ -5,9 +5,9 @@
 use std::path::Path;
 
 use pasac::{Agent, Device, HybridAction};
-use tlacc_mpc::{LaneKind, LaneMpc, MpcError, State, Tlacc, TlaccConfig, fallback_accel};
+use tlacc_mpc::{LaneKind, LaneMpc, MpcError, State, Tlacc, fallback_accel};
 
-use crate::env::{Action, EnvConfig, OBS_DIM, ObsScale, Observation};
+use crate::env::{Action, EnvConfig, FirstInputBound, OBS_DIM, ObsScale, Observation};
 use crate::error::{EvalError, Result, invalid};
 use crate::reward::RewardConfig;
 
@@ -24,9 +24,18 @@ pub trait Controller {
 /// The controller names [`build`] knows.
 pub const CONTROLLER_NAMES: [&str; 4] = ["pasac", "tlacc", "acc", "rule"];
 
+/// The bound on the MPC's first input under `bound`: `(v_cap - v) / dt` when the simulator will
+/// cap the next speed at `v_cap`.
+fn first_input_max(bound: FirstInputBound, obs: &Observation, dt: f64) -> Option<f64> {
+    match bound {
+        FirstInputBound::SpeedCap => obs.speed_cap.map(|cap| (cap - obs.v_ego) / dt),
+        FirstInputBound::Free => None,
+    }
+}
+
 /// Solves one lane, falling back to the crate's safe action when the solver fails.
-fn solve_or_fallback(mpc: &mut LaneMpc, x: &State) -> Result<f64> {
-    match mpc.solve(x) {
+fn solve_or_fallback(mpc: &mut LaneMpc, x: &State, u0_max: Option<f64>) -> Result<f64> {
+    match mpc.solve_bounded(x, u0_max) {
         Ok(plan) => Ok(plan.first()),
         Err(e @ MpcError::NonFiniteState { .. }) => Err(e.into()),
         Err(e) => match e.fallback_accel() {
@@ -40,18 +49,31 @@ fn solve_or_fallback(mpc: &mut LaneMpc, x: &State) -> Result<f64> {
 pub struct TlaccController {
     tlacc: Tlacc,
     reward: RewardConfig,
+    bound: FirstInputBound,
+    dt: f64,
+    hold: f64,
+    since_change: f64,
+    last_target: Option<usize>,
 }
 
 impl TlaccController {
-    /// TLACC for the environment `env`, with `base`'s horizon, thresholds and solver options and
-    /// the reward's weights and scale.
-    pub fn new(env: &EnvConfig, base: &TlaccConfig) -> Result<Self> {
-        let cfg = env
-            .reward
-            .tlacc_config(base, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+    /// TLACC for the environment `env`: [`EnvConfig::mpc`]'s horizon, thresholds and solver
+    /// options with the reward's weights, scale and gap reading.
+    pub fn new(env: &EnvConfig) -> Result<Self> {
+        let cfg = env.reward.tlacc_config(
+            &env.mpc.tlacc,
+            env.sim.dt,
+            env.sim.ego.a_min,
+            env.sim.ego.a_max,
+        );
         Ok(Self {
             tlacc: Tlacc::new(&cfg)?,
             reward: env.reward,
+            bound: env.mpc.first_input,
+            dt: env.sim.dt,
+            hold: env.mpc.min_change_interval_s,
+            since_change: f64::INFINITY,
+            last_target: None,
         })
     }
 }
@@ -60,16 +82,28 @@ impl Controller for TlaccController {
     fn name(&self) -> &str {
         "tlacc"
     }
+    fn reset(&mut self) {
+        self.since_change = f64::INFINITY;
+        self.last_target = None;
+    }
     fn act(&mut self, obs: &Observation) -> Result<Action> {
+        // The other lane flips when the ego has changed lanes (requests can be refused).
+        if self.last_target.is_some() && obs.target_lane != self.last_target {
+            self.since_change = 0.0;
+        }
+        self.last_target = obs.target_lane;
+        self.since_change += self.dt;
         let (current, target) = obs.mpc_states(&self.reward);
-        let Some(target) = target else {
-            let accel = solve_or_fallback(self.tlacc.current_lane(), &current)?;
+        let u0_max = first_input_max(self.bound, obs, self.dt);
+        let holding = self.since_change < self.hold - 1e-9;
+        let Some(target) = target.filter(|_| !holding) else {
+            let accel = solve_or_fallback(self.tlacc.current_lane(), &current, u0_max)?;
             return Ok(Action {
                 accel,
                 change_lane: false,
             });
         };
-        match self.tlacc.decide(&current, &target) {
+        match self.tlacc.decide_bounded(&current, &target, u0_max) {
             Ok(d) => Ok(Action {
                 accel: d.accel,
                 change_lane: d.change,
@@ -92,17 +126,28 @@ impl Controller for TlaccController {
 pub struct AccController {
     mpc: LaneMpc,
     reward: RewardConfig,
+    bound: FirstInputBound,
+    dt: f64,
+}
+
+/// The per-lane MPC configuration of `env` (TLACC's, on the reward's scale).
+fn lane_mpc_config(env: &EnvConfig) -> tlacc_mpc::MpcConfig {
+    env.reward.mpc_config(
+        &env.mpc.tlacc.mpc,
+        env.sim.dt,
+        env.sim.ego.a_min,
+        env.sim.ego.a_max,
+    )
 }
 
 impl AccController {
     /// ACC for the environment `env`.
-    pub fn new(env: &EnvConfig, base: &TlaccConfig) -> Result<Self> {
-        let cfg =
-            env.reward
-                .mpc_config(&base.mpc, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+    pub fn new(env: &EnvConfig) -> Result<Self> {
         Ok(Self {
-            mpc: LaneMpc::new(&cfg, LaneKind::Current)?,
+            mpc: LaneMpc::new(&lane_mpc_config(env), LaneKind::Current)?,
             reward: env.reward,
+            bound: env.mpc.first_input,
+            dt: env.sim.dt,
         })
     }
 }
@@ -113,8 +158,9 @@ impl Controller for AccController {
     }
     fn act(&mut self, obs: &Observation) -> Result<Action> {
         let (current, _) = obs.mpc_states(&self.reward);
+        let u0_max = first_input_max(self.bound, obs, self.dt);
         Ok(Action {
-            accel: solve_or_fallback(&mut self.mpc, &current)?,
+            accel: solve_or_fallback(&mut self.mpc, &current, u0_max)?,
             change_lane: false,
         })
     }
@@ -122,7 +168,7 @@ impl Controller for AccController {
 
 /// Settings of the rule-based lane changer.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RuleConfig {
     /// Change only when the target lane's expected speed beats the current one by this, m/s.
     pub speed_gain: f64,
@@ -159,6 +205,7 @@ pub struct RuleController {
     target: LaneMpc,
     reward: RewardConfig,
     rule: RuleConfig,
+    bound: FirstInputBound,
     v_safe: f64,
     dt: f64,
     since_change: f64,
@@ -166,15 +213,14 @@ pub struct RuleController {
 
 impl RuleController {
     /// The rule-based controller for `env`.
-    pub fn new(env: &EnvConfig, base: &TlaccConfig, rule: RuleConfig) -> Result<Self> {
-        let cfg =
-            env.reward
-                .mpc_config(&base.mpc, env.sim.dt, env.sim.ego.a_min, env.sim.ego.a_max);
+    pub fn new(env: &EnvConfig, rule: RuleConfig) -> Result<Self> {
+        let cfg = lane_mpc_config(env);
         Ok(Self {
             current: LaneMpc::new(&cfg, LaneKind::Current)?,
             target: LaneMpc::new(&cfg, LaneKind::Target)?,
             reward: env.reward,
             rule,
+            bound: env.mpc.first_input,
             v_safe: env.reward.weights.v_safe,
             dt: env.sim.dt,
             since_change: f64::INFINITY,
@@ -207,12 +253,13 @@ impl Controller for RuleController {
                 >= self.expected_speed(obs.d_p, obs.v_p) + r.speed_gain
             && obs.d_tp >= r.min_lead_gap
             && obs.d_tf >= r.min_follow_gap + r.follower_headway * (obs.v_tf - obs.v_ego).max(0.0);
+        let u0_max = first_input_max(self.bound, obs, self.dt);
         let accel = match (change, target) {
             (true, Some(t)) => {
                 self.since_change = 0.0;
-                solve_or_fallback(&mut self.target, &t)?
+                solve_or_fallback(&mut self.target, &t, u0_max)?
             }
-            _ => solve_or_fallback(&mut self.current, &current)?,
+            _ => solve_or_fallback(&mut self.current, &current, u0_max)?,
         };
         Ok(Action {
             accel,
@@ -286,17 +333,17 @@ impl Controller for PasacController {
     }
 }
 
-/// Builds a controller by name; `pasac` needs a checkpoint.
+/// Builds a controller by name for `env` (the MPC ones from [`EnvConfig::mpc`]); `pasac` needs a
+/// checkpoint.
 pub fn build(
     name: &str,
     env: &EnvConfig,
-    tlacc: &TlaccConfig,
     checkpoint: Option<&Path>,
 ) -> Result<Box<dyn Controller>> {
     Ok(match name {
-        "tlacc" | "mpc" => Box::new(TlaccController::new(env, tlacc)?),
-        "acc" => Box::new(AccController::new(env, tlacc)?),
-        "rule" => Box::new(RuleController::new(env, tlacc, RuleConfig::default())?),
+        "tlacc" | "mpc" => Box::new(TlaccController::new(env)?),
+        "acc" => Box::new(AccController::new(env)?),
+        "rule" => Box::new(RuleController::new(env, RuleConfig::default())?),
         "pasac" => {
             let path = checkpoint
                 .ok_or_else(|| invalid("controller pasac", "needs a checkpoint (--checkpoint)"))?;

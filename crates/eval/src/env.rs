@@ -4,14 +4,14 @@
 //! reward of eqs. (13)-(16).
 
 use serde::{Deserialize, Serialize};
-use tlacc_mpc::State;
+use tlacc_mpc::{State, TlaccConfig};
 use traffic_sim::{
     Backend, EgoEpisode, EpisodeStatus, LaneNeighbours, SafetyChecks, ScenarioConfig, SimConfig,
-    Simulation,
+    SimError, Simulation, StartProtocol, VehicleId,
 };
 
 use crate::error::{Result, invalid};
-use crate::reward::{RewardConfig, RewardTerms};
+use crate::reward::{RewardConfig, RewardTerms, StepQuantities};
 
 /// Width of the observation, eq. (11).
 pub const OBS_DIM: usize = 10;
@@ -27,7 +27,10 @@ pub struct EnvConfig {
     /// Road, traffic and ego (flow 0.11 veh/s by default: the paper's training density). Its
     /// `ego.safety` must stay off: the environment sets it from [`EnvConfig::safety`].
     pub sim: SimConfig,
-    /// Warm-up, typical start, time limit.
+    /// Warm-up, how the ego is placed, time limit. Default: the ego starts in traffic as the
+    /// warm-up left it ([`StartProtocol::Traffic`]); the paper names its typical start (a leader
+    /// at 12.89 m/s) for the illustrated episode, which `configs/eval/typical-start.toml`
+    /// selects. RESULTS.md, "Calibration", has the evidence.
     pub scenario: ScenarioConfig,
     /// Reward weights and scale.
     pub reward: RewardConfig,
@@ -41,17 +44,67 @@ pub struct EnvConfig {
     /// changes into unsafe gaps dropped). The paper ran SUMO and does not say it changed those
     /// modes. `SafetyChecks::default()` carries out every command as given.
     pub safety: SafetyChecks,
+    /// The MPC controllers (TLACC, ACC, rule-based) run on this environment: their cost is the
+    /// reward's ([`RewardConfig::tlacc_config`]), so they are configured beside it.
+    pub mpc: MpcSettings,
+}
+
+/// How the MPC controllers are set up, beyond what the reward fixes (weights, scale, gap reading).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MpcSettings {
+    /// TLACC's horizon (paper: N = 5), thresholds (`j_th` in the paper's raw cost units, `k_p`),
+    /// soft minimum gap and solver options. Its weights, set points, step, acceleration bounds
+    /// and gap reading are replaced by the reward's and the ego's.
+    pub tlacc: TlaccConfig,
+    /// Whether the MPC's first input respects the safe-speed cap the simulator will apply.
+    pub first_input: FirstInputBound,
+    /// TLACC does not evaluate a change within this many seconds of its last one, s. Algorithm 2
+    /// has no such rule (0 is the paper's literal algorithm); it relies on `k_p` to prevent
+    /// frequent changes, which cannot stop an immediate change back when the vehicle it just
+    /// left behind changes lanes in front of it in the same step. Default 3 s, as the
+    /// rule-based baseline's cooldown.
+    pub min_change_interval_s: f64,
+}
+
+impl Default for MpcSettings {
+    fn default() -> Self {
+        Self {
+            tlacc: TlaccConfig::default(),
+            first_input: FirstInputBound::default(),
+            min_change_interval_s: 3.0,
+        }
+    }
+}
+
+/// The MPC's bound on the input it is about to send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FirstInputBound {
+    /// `u(0) <= (v_cap - v) / dt` with `v_cap` the safe-speed cap of [`EnvConfig::safety`]
+    /// ([`Observation::speed_cap`]), raised to `a_min` where the cap brakes harder than that: the
+    /// plan starts with what the simulator will carry out (the default). Without the checks
+    /// there is no cap and this is [`FirstInputBound::Free`].
+    #[default]
+    SpeedCap,
+    /// `u(0)` in `[a_min, a_max]` only: the MPC does not know the cap, plans to close in, has
+    /// its command clipped, and plans again (the first sessions' reading).
+    Free,
 }
 
 impl Default for EnvConfig {
     fn default() -> Self {
         Self {
             sim: SimConfig::default(),
-            scenario: ScenarioConfig::default(),
+            scenario: ScenarioConfig {
+                start: StartProtocol::Traffic,
+                ..ScenarioConfig::default()
+            },
             reward: RewardConfig::default(),
             obs: ObsScale::default(),
             backend: BackendKind::default(),
             safety: SafetyChecks::on(),
+            mpc: MpcSettings::default(),
         }
     }
 }
@@ -138,6 +191,26 @@ impl EnvConfig {
         self.sim.validate()?;
         self.scenario.validate(&self.sim)?;
         self.reward.validate()?;
+        let hold = self.mpc.min_change_interval_s;
+        if !(hold.is_finite() && hold >= 0.0) {
+            return Err(invalid(
+                "mpc.min_change_interval_s",
+                format!("must be finite and >= 0, got {hold}"),
+            ));
+        }
+        self.mpc
+            .tlacc
+            .validate()
+            .map_err(|e| invalid("mpc.tlacc", e.to_string()))?;
+        self.reward
+            .tlacc_config(
+                &self.mpc.tlacc,
+                self.sim.dt,
+                self.sim.ego.a_min,
+                self.sim.ego.a_max,
+            )
+            .validate()
+            .map_err(|e| invalid("mpc.tlacc", e.to_string()))?;
         self.obs.validate()
     }
 }
@@ -145,7 +218,7 @@ impl EnvConfig {
 /// Normalisation of the observation for the networks: every gap is divided by `gap`, every speed
 /// by `speed`, the acceleration by `accel`. Raw values stay available in [`Observation`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ObsScale {
     /// Gap scale, m (the default 100 m maps the 200 m sensing range to 2).
     pub gap: f64,
@@ -211,6 +284,9 @@ pub struct Observation {
     pub jerk: f64,
     /// The target lane (the other lane), if the road has one.
     pub target_lane: Option<usize>,
+    /// The safe-speed cap the simulator will apply to the ego's next speed, m/s (`None` without
+    /// the check or without a leader): see [`traffic_sim::EgoEpisode::speed_cap`].
+    pub speed_cap: Option<f64>,
 }
 
 impl Observation {
@@ -268,6 +344,8 @@ pub struct Action {
 /// What a step reports besides observation and reward.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
+    /// The safe-speed cap changed the commanded next speed by more than 1e-9 m/s.
+    pub cap_intervened: bool,
     /// The reward's parts.
     pub terms: RewardTerms,
     /// The ego changed lanes in this step.
@@ -298,6 +376,7 @@ pub struct LaneChangeEnv {
     cfg: EnvConfig,
     episode: EgoEpisode<Box<dyn Backend + Send>>,
     obs: Observation,
+    initial_leader: Option<VehicleId>,
 }
 
 impl LaneChangeEnv {
@@ -310,8 +389,10 @@ impl LaneChangeEnv {
             cfg,
             episode,
             obs: Observation::default(),
+            initial_leader: None,
         };
         env.obs = env.observe()?;
+        env.initial_leader = env.episode.neighbours()?.own.leader.id;
         Ok(env)
     }
 
@@ -324,7 +405,37 @@ impl LaneChangeEnv {
     pub fn reset(&mut self, seed: u64) -> Result<Observation> {
         self.episode.reset(seed)?;
         self.obs = self.observe()?;
+        self.initial_leader = self.episode.neighbours()?.own.leader.id;
         Ok(self.obs)
+    }
+
+    /// Adds a vehicle to the running episode (a custom scenario: a blocked adjacent lane, say)
+    /// and observes again, so that the next decision sees it.
+    pub fn add_vehicle(&mut self, spec: traffic_sim::VehicleSpec) -> Result<VehicleId> {
+        let id = self.episode.backend_mut().add_vehicle(spec)?;
+        self.episode.backend_mut().flush_insertions()?;
+        self.episode.refresh()?;
+        self.obs = self.observe()?;
+        Ok(id)
+    }
+
+    /// The vehicle the ego started behind, if one was sensed at the start.
+    pub fn initial_leader(&self) -> Option<VehicleId> {
+        self.initial_leader
+    }
+
+    /// Whether the ego is now ahead of the vehicle it started behind (`None` without one). A
+    /// leader that has left the road is ahead of the ego.
+    pub fn passed_initial_leader(&mut self) -> Result<Option<bool>> {
+        let Some(id) = self.initial_leader else {
+            return Ok(None);
+        };
+        let ego = self.episode.ego()?;
+        match self.episode.backend_mut().vehicle(id) {
+            Ok(v) => Ok(Some(v.pos < ego.pos)),
+            Err(SimError::UnknownVehicle(_)) => Ok(Some(false)),
+            Err(e) => Err(e.into()),
+        }
     }
 
     /// The current observation.
@@ -364,6 +475,7 @@ impl LaneChangeEnv {
             v_f: n.own.follower.speed,
             jerk: ego.jerk,
             target_lane: target.map(|t| t.lane),
+            speed_cap: self.episode.speed_cap(),
         })
     }
 
@@ -381,20 +493,30 @@ impl LaneChangeEnv {
         } else {
             None
         };
+        let commanded = before.speed
+            + action
+                .accel
+                .clamp(self.cfg.sim.ego.a_min, self.cfg.sim.ego.a_max)
+                * self.cfg.sim.dt;
+        let cap_intervened = self
+            .obs
+            .speed_cap
+            .is_some_and(|cap| commanded.max(0.0) - cap.max(0.0) > 1e-9);
         let status = self.episode.step(action.accel, target)?;
         let after = self.episode.ego()?;
         let obs = self.observe()?;
         let collided = matches!(status, EpisodeStatus::Collision(_));
         let dy = after.lateral - before.lateral;
-        let terms = self.cfg.reward.terms(
-            obs.d_p,
-            obs.d_f,
-            obs.v_ego,
-            obs.jerk,
+        let terms = self.cfg.reward.terms(&StepQuantities {
+            d_p: obs.d_p,
+            d_f: obs.d_f,
+            v: obs.v_ego,
+            jerk: obs.jerk,
             dy,
-            self.obs.d_p,
+            d_p_before: self.obs.d_p,
             collided,
-        );
+            dt: self.cfg.sim.dt,
+        });
         self.obs = obs;
         Ok(Step {
             obs,
@@ -405,6 +527,7 @@ impl LaneChangeEnv {
             ),
             truncated: matches!(status, EpisodeStatus::TimeLimit),
             info: StepInfo {
+                cap_intervened,
                 terms,
                 lane_changed: after.lane != before.lane,
                 status,

@@ -15,7 +15,7 @@
 //!
 //! let cfg = EnvConfig::default();
 //! let mut env = LaneChangeEnv::new(cfg, 1)?;
-//! let mut mpc = TlaccController::new(&cfg, &tlacc_mpc::TlaccConfig::default())?;
+//! let mut mpc = TlaccController::new(&cfg)?;
 //! let result = run_episode(&mut env, &mut mpc, 7, false)?;
 //! assert!(!result.collided && result.steps > 500);
 //! # Ok::<(), lanechange_eval::EvalError>(())

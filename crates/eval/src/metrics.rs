@@ -420,6 +420,63 @@ pub struct Summary {
     pub mean_steps: f64,
     /// Decision-time statistics over all decisions of the episodes; `None` if none recorded.
     pub decision_time: Option<DecisionTimeStats>,
+    /// How the controller drove: overtaking, lane-change spacing, smoothness, the cap.
+    #[serde(default)]
+    pub behaviour: Behaviour,
+}
+
+/// Behaviour over a set of episodes: the quantities the paper describes in words (Figures 4-6)
+/// rather than in its tables.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Behaviour {
+    /// Episodes that started behind a sensed leader.
+    pub with_leader: usize,
+    /// Of those, the fraction whose ego ended ahead of it (0 when none).
+    pub pass_rate: f64,
+    /// Most lane changes in one episode.
+    pub max_lane_changes: usize,
+    /// Shortest time between two lane changes in any episode, s (`None`: never two).
+    pub min_lane_change_interval_s: Option<f64>,
+    /// Mean over episodes of the episode's RMS jerk, m/s³.
+    pub jerk_rms_mean: f64,
+    /// Largest episode RMS jerk, m/s³.
+    pub jerk_rms_max: f64,
+    /// Fraction of all steps on which the safe-speed cap changed the command.
+    pub cap_intervention_rate: f64,
+}
+
+impl Behaviour {
+    /// Behaviour over `episodes` (all zero for none).
+    pub fn from_episodes<'a>(episodes: impl IntoIterator<Item = &'a EpisodeResult>) -> Self {
+        let mut b = Behaviour::default();
+        let (mut n, mut passed, mut steps, mut caps, mut jerk_sum) = (0usize, 0usize, 0, 0, 0.0);
+        for e in episodes {
+            n += 1;
+            if let Some(p) = e.passed_leader {
+                b.with_leader += 1;
+                passed += usize::from(p);
+            }
+            b.max_lane_changes = b.max_lane_changes.max(e.lane_changes);
+            if let Some(i) = e.min_lane_change_interval_s {
+                b.min_lane_change_interval_s =
+                    Some(b.min_lane_change_interval_s.map_or(i, |m: f64| m.min(i)));
+            }
+            jerk_sum += e.jerk_rms;
+            b.jerk_rms_max = b.jerk_rms_max.max(e.jerk_rms);
+            steps += e.steps;
+            caps += e.cap_interventions;
+        }
+        if b.with_leader > 0 {
+            b.pass_rate = passed as f64 / b.with_leader as f64;
+        }
+        if n > 0 {
+            b.jerk_rms_mean = jerk_sum / n as f64;
+        }
+        if steps > 0 {
+            b.cap_intervention_rate = caps as f64 / steps as f64;
+        }
+        b
+    }
 }
 
 fn same_density(a: f64, b: f64) -> bool {
@@ -466,6 +523,7 @@ impl Summary {
             reward: MeanCi::from_samples(&rewards).ok_or(MetricsError::Empty("episodes"))?,
             mean_steps: steps as f64 / n as f64,
             decision_time: DecisionTimeStats::from_episodes(episodes.iter().copied()),
+            behaviour: Behaviour::from_episodes(episodes.iter().copied()),
         })
     }
 
@@ -602,6 +660,11 @@ mod tests {
             lane_changes: lc,
             collided,
             truncated: false,
+            passed_leader: None,
+            jerk_rms: 0.0,
+            cap_interventions: 0,
+            min_lane_change_interval_s: None,
+            checkpoint: None,
             decision_ns: vec![],
             trace: None,
         }

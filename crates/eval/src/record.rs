@@ -49,6 +49,17 @@ pub struct EpisodeResult {
     pub collided: bool,
     /// Ended by the time limit rather than by reaching the road end.
     pub truncated: bool,
+    /// The ego ended ahead of the vehicle it started behind (`None`: none was sensed at the
+    /// start). A leader that left the road first was not passed.
+    pub passed_leader: Option<bool>,
+    /// Root mean square of the ego's jerk over the episode's steps, m/s³.
+    pub jerk_rms: f64,
+    /// Steps on which the safe-speed cap changed the commanded next speed (by more than 1e-9 m/s).
+    pub cap_interventions: usize,
+    /// Shortest time between two lane changes, s (`None` with fewer than two).
+    pub min_lane_change_interval_s: Option<f64>,
+    /// The checkpoint a learned controller was loaded from, if any.
+    pub checkpoint: Option<String>,
     /// Wall time of each control decision, ns (for the compute-time table).
     pub decision_ns: Vec<u64>,
     /// The per-step trace, when recorded (for the figures).

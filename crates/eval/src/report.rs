@@ -59,7 +59,7 @@ pub const TABLE4_DENSITIES: [f64; 2] = [0.05, 0.20];
 /// Controller name of the MPC baseline the reward difference is measured against.
 pub const MPC_CONTROLLER: &str = "tlacc";
 /// Version of the [`ResultsFile`] layout (bumped on incompatible changes).
-pub const RESULTS_SCHEMA_VERSION: u32 = 1;
+pub const RESULTS_SCHEMA_VERSION: u32 = 2;
 
 // ---------------------------------------------------------------------------------------------
 // The paper's numbers
@@ -649,6 +649,46 @@ pub fn render_compute_table(rows: &[ComputeRow]) -> String {
     out
 }
 
+/// The behaviour table: per controller and density, the pass rate over the initial leader, the
+/// most lane changes in an episode, the shortest interval between two, RMS jerk and how often
+/// the safe-speed cap changed the command.
+pub fn render_behaviour_table(summaries: &[Summary]) -> String {
+    let mut t = TextTable::new(
+        &[
+            "Density",
+            "Controller",
+            "Passed leader",
+            "Max changes",
+            "Min interval (s)",
+            "Jerk RMS mean/max",
+            "Cap steps",
+        ],
+        &[
+            Align::Right,
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ],
+    );
+    for s in summaries {
+        let b = &s.behaviour;
+        t.row(vec![
+            format!("{:.2}", s.density),
+            controller_label(&s.controller),
+            format!("{:.0}% of {}", 100.0 * b.pass_rate, b.with_leader),
+            b.max_lane_changes.to_string(),
+            b.min_lane_change_interval_s
+                .map_or("-".into(), |v| format!("{v:.1}")),
+            format!("{:.2} / {:.2}", b.jerk_rms_mean, b.jerk_rms_max),
+            format!("{:.2}%", 100.0 * b.cap_intervention_rate),
+        ]);
+    }
+    t.render()
+}
+
 // ---------------------------------------------------------------------------------------------
 // Long-run collision rate
 // ---------------------------------------------------------------------------------------------
@@ -834,6 +874,9 @@ pub struct Settings {
     pub safety_checks: traffic_sim::SafetyChecks,
     /// Checkpoint files used.
     pub checkpoints: Vec<String>,
+    /// The environment evaluated (every reading of the paper; the density is per episode).
+    #[serde(default)]
+    pub env: Option<crate::env::EnvConfig>,
 }
 
 /// One episode without its trace and per-decision times (see [`EpisodeResult`]).
@@ -859,6 +902,21 @@ pub struct EpisodeRow {
     pub truncated: bool,
     /// Number of decisions timed (the times themselves are in `compute_time`).
     pub decisions: usize,
+    /// The ego ended ahead of the vehicle it started behind (`null`: none at the start).
+    #[serde(default)]
+    pub passed_leader: Option<bool>,
+    /// RMS jerk over the episode, m/s³.
+    #[serde(default)]
+    pub jerk_rms: f64,
+    /// Steps on which the safe-speed cap changed the command.
+    #[serde(default)]
+    pub cap_interventions: usize,
+    /// Shortest time between two lane changes, s (`null` with fewer than two).
+    #[serde(default)]
+    pub min_lane_change_interval_s: Option<f64>,
+    /// The checkpoint of a learned controller.
+    #[serde(default)]
+    pub checkpoint: Option<String>,
 }
 
 impl From<&EpisodeResult> for EpisodeRow {
@@ -874,6 +932,11 @@ impl From<&EpisodeResult> for EpisodeRow {
             collided: e.collided,
             truncated: e.truncated,
             decisions: e.decision_ns.len(),
+            passed_leader: e.passed_leader,
+            jerk_rms: e.jerk_rms,
+            cap_interventions: e.cap_interventions,
+            min_lane_change_interval_s: e.min_lane_change_interval_s,
+            checkpoint: e.checkpoint.clone(),
         }
     }
 }
@@ -1006,6 +1069,11 @@ mod tests {
             lane_changes: lc,
             collided,
             truncated: false,
+            passed_leader: None,
+            jerk_rms: 0.0,
+            cap_interventions: 0,
+            min_lane_change_interval_s: None,
+            checkpoint: None,
             decision_ns: vec![1_000 * (seed + 1), 2_000],
             trace: Some(vec![]),
         }
@@ -1314,6 +1382,7 @@ mod tests {
             collision_episodes: 0,
             safety_checks: traffic_sim::SafetyChecks::on(),
             checkpoints: vec!["checkpoints/seed1.mpk".into()],
+            env: Some(crate::env::EnvConfig::default()),
         };
         let agg = SeedAggregate::from_summaries(&[s[1].clone(), s[1].clone()]).unwrap();
         let file = ResultsFile::new(settings.clone(), &res, vec![agg]);

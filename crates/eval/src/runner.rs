@@ -27,6 +27,8 @@ pub fn run_episode(
     let mut trace = record.then(Vec::new);
     let mut decision_ns = Vec::with_capacity(1024);
     let (mut total, mut speed_sum, mut steps, mut changes) = (0.0, 0.0, 0usize, 0usize);
+    let (mut jerk_sq, mut cap_interventions) = (0.0, 0usize);
+    let (mut last_change, mut min_interval): (Option<f64>, Option<f64>) = (None, None);
     let (collided, truncated) = loop {
         let t0 = Instant::now();
         let action = ctrl.act(&obs)?;
@@ -37,6 +39,15 @@ pub fn run_episode(
         speed_sum += obs.v_ego;
         steps += 1;
         changes += usize::from(step.info.lane_changed);
+        jerk_sq += obs.jerk * obs.jerk;
+        cap_interventions += usize::from(step.info.cap_intervened);
+        if step.info.lane_changed {
+            if let Some(prev) = last_change {
+                let gap = step.info.time - prev;
+                min_interval = Some(min_interval.map_or(gap, |m: f64| m.min(gap)));
+            }
+            last_change = Some(step.info.time);
+        }
         if let Some(tr) = trace.as_mut() {
             let ego = env.episode().ego()?;
             tr.push(StepRecord {
@@ -59,6 +70,7 @@ pub fn run_episode(
             );
         }
     };
+    let passed_leader = env.passed_initial_leader()?;
     Ok(EpisodeResult {
         controller: ctrl.name().to_string(),
         density: env.config().sim.flow.rate,
@@ -69,6 +81,11 @@ pub fn run_episode(
         lane_changes: changes,
         collided,
         truncated,
+        passed_leader,
+        jerk_rms: (jerk_sq / steps.max(1) as f64).sqrt(),
+        cap_interventions,
+        min_lane_change_interval_s: min_interval,
+        checkpoint: None,
         decision_ns,
         trace,
     })

@@ -27,12 +27,11 @@ pub struct TrainConfig {
     /// steps, see RESULTS.md, "Training choices").
     pub pasac: PasacConfig,
     /// Let the learner bootstrap through the road end (store it as a truncation), although the
-    /// environment reports it as a termination. Default `false` (the paper's episode). Every
-    /// step's reward is negative, so a terminal road end rewards finishing sooner: the Table 2
-    /// runs learned to speed (up to 21 m/s against the 13.89 m/s set point) and ran into leaders.
-    /// Bootstrapping removes that incentive; with alpha 0.005 it cut the collisions four- to
-    /// six-fold (`configs/bootstrap-alpha0.005.toml`, RESULTS.md "A tuned variant"), with alpha
-    /// 0.05 the policies crawled.
+    /// environment reports it as the end of the episode. Default `true`: the road end only closes
+    /// the window the simulation observes, and the observation holds no position to predict it
+    /// from (RESULTS.md, "Readings only the learner feels"). `false` stores it as terminal, the
+    /// first sessions' reading, under which the Table 2 runs without the safety checks learned to
+    /// speed (every reward is negative, so a terminal road end rewards reaching it sooner).
     pub bootstrap_at_road_end: bool,
 }
 
@@ -44,7 +43,7 @@ impl Default for TrainConfig {
             checkpoint_every: 50_000,
             env: EnvConfig::default(),
             pasac: PasacConfig::default(),
-            bootstrap_at_road_end: false,
+            bootstrap_at_road_end: true,
         }
     }
 }

@@ -2,8 +2,10 @@
 
 use lanechange_eval::controllers::{AccController, Controller, TlaccController};
 use lanechange_eval::env::{Action, EnvConfig, LaneChangeEnv};
+use lanechange_eval::reward::GapCost;
 use lanechange_eval::runner::run_episode;
-use tlacc_mpc::{LaneKind, LaneMpc, MpcConfig, State, TlaccConfig};
+use tlacc_mpc::{LaneKind, LaneMpc, MpcConfig, State};
+use traffic_sim::StartProtocol;
 
 #[test]
 fn scaled_mpc_has_the_same_optimum_as_the_raw_one() {
@@ -11,7 +13,9 @@ fn scaled_mpc_has_the_same_optimum_as_the_raw_one() {
     // plan is the raw problem's and the cost is scale times the raw 11.75 of tlacc-mpc's
     // reference state.
     let mut env = EnvConfig::default();
-    env.reward.jerk_scale = 1.0;
+    env.reward.jerk_scale = Some(1.0);
+    // Eq. (22) as written: the symmetric gap cost the raw problem has.
+    env.reward.gap_cost = GapCost::Capped;
     let scaled = env.reward.mpc_config(&MpcConfig::default(), 0.1, -4.5, 2.6);
     let x0 = State::from_array([30.0, 20.0, 13.89, 12.89, 13.0, 0.0, 0.0]);
     let mut raw = LaneMpc::new(&MpcConfig::default(), LaneKind::Current).unwrap();
@@ -19,7 +23,7 @@ fn scaled_mpc_has_the_same_optimum_as_the_raw_one() {
     let p_raw = raw.solve(&x0).unwrap();
     let p_sc = sc.solve(&x0).unwrap();
     assert!((p_raw.cost - 11.75).abs() < 1e-4);
-    assert!((p_sc.cost - 0.004 * 11.75).abs() < 1e-6, "{}", p_sc.cost);
+    assert!((p_sc.cost - 0.338 * 11.75).abs() < 1e-5, "{}", p_sc.cost);
     for (a, b) in p_raw.u.iter().zip(&p_sc.u) {
         assert!((a - b).abs() < 1e-3, "{a} vs {b}");
     }
@@ -30,9 +34,10 @@ fn regression_acc_with_paper_horizon_does_not_crawl() {
     // Typical start: leader 30 m ahead at 12.89 m/s. ACC with the paper's N = 5 must settle near
     // the leader's speed. It used to brake to about 3 m/s: the MPC's jerk weight lacked the
     // reward's `jerk_scale`, so releasing a brake cost ten times what the reward charges.
-    let cfg = EnvConfig::default();
+    let mut cfg = EnvConfig::default();
+    cfg.scenario.start = StartProtocol::Typical;
     let mut env = LaneChangeEnv::new(cfg, 3).unwrap();
-    let mut acc = AccController::new(&cfg, &TlaccConfig::default()).unwrap();
+    let mut acc = AccController::new(&cfg).unwrap();
     let mut obs = env.observation();
     for _ in 0..300 {
         let a = acc.act(&obs).unwrap();
@@ -51,7 +56,7 @@ fn regression_acc_with_paper_horizon_does_not_crawl() {
 fn tlacc_episode_has_no_collision_and_same_seed_same_traffic() {
     let cfg = EnvConfig::default();
     let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
-    let mut t = TlaccController::new(&cfg, &TlaccConfig::default()).unwrap();
+    let mut t = TlaccController::new(&cfg).unwrap();
     let a = run_episode(&mut env, &mut t, 11, true).unwrap();
     let b = run_episode(&mut env, &mut t, 11, true).unwrap();
     assert!(!a.collided);

@@ -18,7 +18,6 @@
 use lanechange_eval::controllers;
 use lanechange_eval::env::{BackendKind, EnvConfig};
 use lanechange_eval::runner::{episode_seed, run_episodes};
-use tlacc_mpc::TlaccConfig;
 use traffic_sim::SafetyChecks;
 
 #[test]
@@ -30,13 +29,12 @@ fn tlacc_has_the_same_statistics_on_sumo_and_embedded() {
 
 fn same_statistics(safety: SafetyChecks) {
     let seeds: Vec<u64> = (0..20).map(|i| episode_seed(2024, 0.11, i)).collect();
-    let tlacc = TlaccConfig::default();
     let mut stats = Vec::new();
     for backend in [BackendKind::Embedded, BackendKind::Sumo] {
         let mut cfg = EnvConfig::with_density(0.11);
         cfg.backend = backend;
         cfg.safety = safety;
-        let make = || controllers::build("tlacc", &cfg, &tlacc, None);
+        let make = || controllers::build("tlacc", &cfg, None);
         let res = run_episodes(&cfg, &make, &seeds, 2).unwrap();
         let n = res.len() as f64;
         let collisions = res.iter().filter(|r| r.collided).count();

@@ -99,6 +99,22 @@ pub enum CostForm {
     Quadratic,
 }
 
+/// How a gap enters the tracking terms `w1 |d_p - d_safe|` and `w2 |d_f - d_safe|`.
+///
+/// The paper writes the absolute value (eq. 22), which charges a gap *above* `d_safe` as much as
+/// one below it, so an empty lane ahead costs more than a close leader. Which the paper meant is
+/// not stated; both are kept.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GapCost {
+    /// `w |d - d_safe|`, eq. (22) as written (the default of this crate).
+    #[default]
+    Symmetric,
+    /// `w max(0, d_safe - d)`: only a gap shorter than `d_safe` costs; a farther neighbour is
+    /// "far enough". Absolute cost form only.
+    ShortfallOnly,
+}
+
 /// Exact reformulations that shrink the optimisation problem without
 /// changing its optimum. All are on by default; switching them off
 /// reproduces the literal formulation (one epigraph variable per absolute
@@ -252,6 +268,8 @@ pub struct MpcConfig {
     pub a_max: f64,
     /// Absolute (LP, the paper's) or squared (QP) tracking terms.
     pub cost_form: CostForm,
+    /// Whether a gap beyond `d_safe` costs (eq. 22 as written) or not.
+    pub gap_cost: GapCost,
     /// Exact problem reductions.
     pub formulation: Formulation,
     /// clarabel options.
@@ -270,6 +288,7 @@ impl Default for MpcConfig {
             a_min: -4.5,
             a_max: 2.6,
             cost_form: CostForm::Absolute,
+            gap_cost: GapCost::Symmetric,
             formulation: Formulation::default(),
             solver: SolverOptions::default(),
         }
@@ -305,7 +324,22 @@ impl MpcConfig {
                 a_max: self.a_max,
             });
         }
+        if self.gap_cost == GapCost::ShortfallOnly && self.cost_form == CostForm::Quadratic {
+            return Err(ConfigError::Unsupported(
+                "gap_cost = shortfall_only needs cost_form = absolute",
+            ));
+        }
         self.solver.validate()
+    }
+
+    /// The cost of a gap `d` under weight `w` and reference `d_safe`, before the soft minimum gap.
+    pub fn gap_term(&self, w: f64, d: f64) -> f64 {
+        let e = d - self.weights.d_safe;
+        match (self.cost_form, self.gap_cost) {
+            (CostForm::Absolute, GapCost::Symmetric) => w * e.abs(),
+            (CostForm::Absolute, GapCost::ShortfallOnly) => w * (-e).max(0.0),
+            (CostForm::Quadratic, _) => w * e * e,
+        }
     }
 
     /// The follower-gap weight that applies in `lane`.

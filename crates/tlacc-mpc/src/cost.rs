@@ -15,7 +15,8 @@ use crate::model::{Model, State};
 /// `sum_k w1 |d_p - d_safe| + w2 |d_f - d_safe| + w3 |v_ego - v_safe| + w4 |j|
 ///  + rho max(0, d_min - d_p) [+ rho max(0, d_min - d_f) in the target lane]`,
 ///
-/// with squares instead of absolute values for [`CostForm::Quadratic`] and
+/// with squares instead of absolute values for [`CostForm::Quadratic`], `max(0, d_safe - d)` for
+/// the gaps under [`GapCost::ShortfallOnly`](crate::GapCost::ShortfallOnly), and
 /// `w2` replaced by [`MpcConfig::current_lane_w2`] in the current lane.
 /// Inputs are used as given (not clamped to the bounds).
 pub fn plan_cost(
@@ -50,8 +51,8 @@ pub(crate) fn trajectory_cost(config: &MpcConfig, lane: LaneKind, xs: &[State]) 
     let shortfall = |d: f64| config.rho * (config.d_min - d).max(0.0);
     xs.iter()
         .map(|x| {
-            let mut c = track(w.w1, x.d_p - w.d_safe)
-                + track(w2, x.d_f - w.d_safe)
+            let mut c = config.gap_term(w.w1, x.d_p)
+                + config.gap_term(w2, x.d_f)
                 + track(w.w3, x.v_ego - w.v_safe)
                 + track(w.w4, x.j)
                 + shortfall(x.d_p);

@@ -62,6 +62,9 @@ pub enum ConfigError {
     /// The solver iteration limit is zero.
     #[error("solver option `max_iter` must be >= 1, got 0")]
     ZeroMaxIter,
+    /// Two options that cannot be combined.
+    #[error("unsupported configuration: {0}")]
+    Unsupported(&'static str),
 }
 
 /// Termination status of the interior-point solver, mirrored from clarabel so
@@ -172,6 +175,9 @@ pub enum MpcError {
         /// The offending value.
         value: f64,
     },
+    /// The upper bound given for the first input is NaN.
+    #[error("the first input's upper bound must not be NaN")]
+    NanInputBound,
     /// clarabel refused the problem data at setup or update. This indicates
     /// a bug in the problem construction rather than bad user input.
     #[error("solver setup failed: {0}")]

@@ -96,7 +96,7 @@ mod tlacc;
 
 pub use condense::Condensed;
 pub use config::{
-    CostForm, CostWeights, Formulation, LaneKind, MAX_HORIZON, MpcConfig, SolverOptions,
+    CostForm, CostWeights, Formulation, GapCost, LaneKind, MAX_HORIZON, MpcConfig, SolverOptions,
     TlaccConfig,
 };
 pub use cost::plan_cost;

@@ -193,9 +193,26 @@ impl LaneMpc {
     /// [`MpcError::SolveFailed`] (with a fallback acceleration) when clarabel
     /// does not report `Solved`.
     pub fn solve(&mut self, x0: &State) -> Result<Plan, MpcError> {
+        self.solve_bounded(x0, None)
+    }
+
+    /// Solves the problem for `x0` with the first input also bounded above by `u0_max`, when
+    /// given: a bound the caller knows applies to the command it will send now (a simulator's
+    /// safe-speed cap, `(v_cap - v) / ts`), so that the plan starts with what will be carried out.
+    ///
+    /// A bound below `a_min` is raised to `a_min` (the problem stays feasible; the caller's cap
+    /// then brakes harder than any plan can), one above `a_max` changes nothing. Later inputs keep
+    /// `[a_min, a_max]`: the cap is only known for the step about to be taken.
+    ///
+    /// Errors as [`LaneMpc::solve`], and [`MpcError::NanInputBound`] for a NaN bound.
+    pub fn solve_bounded(&mut self, x0: &State, u0_max: Option<f64>) -> Result<Plan, MpcError> {
         x0.validate()?;
+        if u0_max.is_some_and(f64::is_nan) {
+            return Err(MpcError::NanInputBound);
+        }
         let x = x0.to_array();
         let (lo, hi) = (self.config.a_min, self.config.a_max);
+        let u0_hi = u0_max.map_or(hi, |m| m.clamp(lo, hi));
 
         let s = if self.config.formulation.linearize_known_signs {
             self.mask.fill(0);
@@ -233,6 +250,7 @@ impl LaneMpc {
 
         let st = &mut self.structures[s];
         affine(&mut st.b, &st.b0, &st.e, &x);
+        st.b[st.u0_upper_row] = u0_hi;
         st.solver
             .update_b(&st.b)
             .map_err(|err| MpcError::SolverSetup(err.to_string()))?;
@@ -254,6 +272,7 @@ impl LaneMpc {
         }
         let nu = self.inputs.nu;
         let mut u: Vec<f64> = sol.x[..nu].iter().map(|v| v.max(lo).min(hi)).collect();
+        u[0] = u[0].min(u0_hi);
         if self.inputs.tied {
             u.push(u[nu - 1]);
         }

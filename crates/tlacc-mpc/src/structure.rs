@@ -58,6 +58,8 @@ pub(crate) struct Structure {
     /// epigraph variable here (otherwise it is linear for the states this
     /// structure is used for, and enters through `q`).
     pub in_problem: Vec<u64>,
+    /// Row of `u(0) <= a_max` in `A` and `b`.
+    pub u0_upper_row: usize,
     pub solver: DefaultSolver<f64>,
     pub b0: Vec<f64>,
     pub e: Vec<[f64; STATE_DIM]>,
@@ -109,6 +111,7 @@ impl Structure {
                 e.push(term.phi.map(|p| -alpha * p));
             }
         }
+        let u0_upper_row = rows.len();
         for i in 0..nu {
             rows.push(vec![(i, 1.0)]);
             b0.push(config.a_max);
@@ -175,6 +178,7 @@ impl Structure {
         }
         Ok(Self {
             in_problem,
+            u0_upper_row,
             solver,
             b0,
             e,

@@ -2,7 +2,7 @@
 //! quantity `z = phi . x0 + g . u` read off the condensed matrices.
 
 use crate::condense::Condensed;
-use crate::config::{CostForm, LaneKind, MpcConfig};
+use crate::config::{CostForm, GapCost, LaneKind, MpcConfig};
 use crate::model::{D_F, D_P, JERK, STATE_DIM, V_EGO};
 
 /// A costed term `f(phi . x0 + g . u)`.
@@ -97,6 +97,20 @@ fn merged_pieces(w: f64, r: f64, floor: Option<Floor>) -> Vec<(f64, f64)> {
     pieces
 }
 
+/// `w max(0, r - z) + rho max(0, f - z)` as pieces ([`GapCost::ShortfallOnly`]). The piece
+/// `rho (f - z)` alone is dominated when `f <= r`, so it is only added when it can be active.
+fn shortfall_pieces(w: f64, r: f64, floor: Option<Floor>) -> Vec<(f64, f64)> {
+    let mut pieces = vec![(0.0, 0.0), (-w, w * r)];
+    if let Some((f, rho)) = floor {
+        pieces.push((-w - rho, w * r + rho * f));
+        if f > r {
+            pieces.push((-rho, rho * f));
+        }
+    }
+    pieces.dedup_by(|a, b| a == b);
+    pieces
+}
+
 /// A soft lower bound `(f, rho)`: penalty `rho max(0, f - z)`.
 type Floor = (f64, f64);
 
@@ -164,6 +178,15 @@ pub(crate) fn build_terms(
             (JERK, w.w4, 0.0, None),
         ];
         for (comp, weight, reference, floor) in specs {
+            let shortfall =
+                config.gap_cost == GapCost::ShortfallOnly && (comp == D_P || comp == D_F);
+            let pieces = |floor| {
+                if shortfall {
+                    shortfall_pieces(weight, reference, floor)
+                } else {
+                    merged_pieces(weight, reference, floor)
+                }
+            };
             let phi = cond.phi_row(k, comp);
             let g = inputs.reduce(cond.gamma_row(k, comp));
             let mut shapes = Vec::new();
@@ -175,14 +198,14 @@ pub(crate) fn build_terms(
                             r: reference,
                         }
                     } else {
-                        Shape::Pwl(merged_pieces(weight, reference, None))
+                        Shape::Pwl(pieces(None))
                     });
                 }
                 if let Some((f, rho)) = floor {
                     shapes.push(Shape::Pwl(vec![(0.0, 0.0), (-rho, rho * f)]));
                 }
             } else if weight > 0.0 || floor.is_some() {
-                shapes.push(Shape::Pwl(merged_pieces(weight, reference, floor)));
+                shapes.push(Shape::Pwl(pieces(floor)));
             }
             let is_constant = form.drop_constant_terms && g.iter().all(|&v| v == 0.0);
             for shape in shapes {

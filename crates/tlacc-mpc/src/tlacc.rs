@@ -81,9 +81,21 @@ impl Tlacc {
     /// is computed from the current-lane state, because that is the lane the
     /// vehicle is still in.
     pub fn decide(&mut self, x_current: &State, x_target: &State) -> Result<Decision, MpcError> {
+        self.decide_bounded(x_current, x_target, None)
+    }
+
+    /// [`Tlacc::decide`] with the first input of both lanes' plans bounded above by `u0_max`
+    /// (see [`LaneMpc::solve_bounded`]). Both lanes get the same bound: a change happens at the
+    /// end of the step, so the step itself is driven behind the current lane's leader.
+    pub fn decide_bounded(
+        &mut self,
+        x_current: &State,
+        x_target: &State,
+        u0_max: Option<f64>,
+    ) -> Result<Decision, MpcError> {
         x_current.validate()?;
         x_target.validate()?;
-        let plan_c = self.current.solve(x_current)?;
+        let plan_c = self.current.solve_bounded(x_current, u0_max)?;
         let cost_current = plan_c.cost;
         if cost_current <= self.config.j_th {
             return Ok(Decision {
@@ -94,19 +106,22 @@ impl Tlacc {
                 plan: plan_c,
             });
         }
-        let plan_t = self.target.solve(x_target).map_err(|err| match err {
-            MpcError::SolveFailed { lane, status, .. } => MpcError::SolveFailed {
-                lane,
-                status,
-                fallback_accel: crate::fallback_accel(x_current, &self.config.mpc),
-            },
-            MpcError::NonFiniteCost { lane, cost, .. } => MpcError::NonFiniteCost {
-                lane,
-                cost,
-                fallback_accel: crate::fallback_accel(x_current, &self.config.mpc),
-            },
-            other => other,
-        })?;
+        let plan_t = self
+            .target
+            .solve_bounded(x_target, u0_max)
+            .map_err(|err| match err {
+                MpcError::SolveFailed { lane, status, .. } => MpcError::SolveFailed {
+                    lane,
+                    status,
+                    fallback_accel: crate::fallback_accel(x_current, &self.config.mpc),
+                },
+                MpcError::NonFiniteCost { lane, cost, .. } => MpcError::NonFiniteCost {
+                    lane,
+                    cost,
+                    fallback_accel: crate::fallback_accel(x_current, &self.config.mpc),
+                },
+                other => other,
+            })?;
         let cost_target = plan_t.cost;
         let change = (1.0 + self.config.k_p) * cost_target <= cost_current;
         let plan = if change { plan_t } else { plan_c };

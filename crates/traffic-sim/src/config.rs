@@ -2,13 +2,14 @@
 //! paper's and SUMO's defaults. Every struct deserialises with defaults for missing fields and is
 //! checked by [`SimConfig::validate`] when a [`crate::Simulation`] is built.
 
-use crate::car_following::CarFollowingKind;
+use crate::car_following::{CarFollowModel, CarFollowingKind};
 use crate::error::{Result, check_positive, check_range, invalid};
+use crate::krauss::Krauss;
 use serde::{Deserialize, Serialize};
 
 /// A straight multi-lane road. Lane 0 is the rightmost lane, as in SUMO.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RoadConfig {
     /// Length, m (paper: 1000).
     pub length: f64,
@@ -40,7 +41,7 @@ impl RoadConfig {
 
 /// A SUMO vehicle type; the defaults are SUMO's `passenger` defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct VehicleType {
     /// Length, m.
     pub length: f64,
@@ -120,7 +121,7 @@ impl VehicleType {
 
 /// SUMO-style `probability` flow at the road start.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct FlowConfig {
     /// Vehicles per second for the whole road (paper: 0.05, 0.11, 0.20). Each step a vehicle is
     /// generated with probability `rate * dt`, as SUMO does for `probability` flows.
@@ -150,7 +151,7 @@ impl Default for FlowConfig {
 /// follower would have to brake harder than `max_imposed_braking`. Accelerations come from the
 /// traffic's car-following model without randomness.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct LaneChangeConfig {
     /// Switches traffic lane changes on or off.
     pub enabled: bool,
@@ -181,7 +182,7 @@ impl Default for LaneChangeConfig {
 
 /// The externally controlled ego vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EgoConfig {
     /// Length, m.
     pub length: f64,
@@ -250,7 +251,7 @@ impl SafetyChecks {
 
 /// Everything a [`crate::Simulation`] needs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SimConfig {
     /// Step length, s (paper and SUMO: 0.1).
     pub dt: f64,
@@ -286,6 +287,14 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// The car-following model of the traffic, as the simulator runs it.
+    pub fn car_follow_model(&self) -> CarFollowModel {
+        match self.car_following {
+            CarFollowingKind::Krauss => CarFollowModel::Krauss(Krauss::from_vtype(&self.traffic)),
+            CarFollowingKind::Idm(idm) => CarFollowModel::Idm(idm),
+        }
+    }
+
     /// Checks every field; the error names the first invalid one.
     pub fn validate(&self) -> Result<()> {
         check_range("dt", self.dt, 1e-3, 10.0)?;

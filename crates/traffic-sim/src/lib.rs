@@ -69,7 +69,9 @@ pub use config::{
 pub use error::{Result, SimError};
 pub use idm::Idm;
 pub use krauss::Krauss;
-pub use scenario::{EgoEpisode, EpisodeStatus, LeaderStart, ScenarioConfig};
+pub use scenario::{
+    EgoEpisode, EpisodeStatus, LeaderDesiredSpeed, LeaderStart, ScenarioConfig, StartProtocol,
+};
 pub use sensing::{LaneNeighbours, Neighbour, Neighbours};
 pub use sim::{
     Collision, CollisionSide, Control, SimStats, Simulation, VehicleId, VehicleSpec, VehicleState,

@@ -4,24 +4,62 @@
 use serde::{Deserialize, Serialize};
 
 use crate::backend::Backend;
+use crate::car_following::{CarFollowing, LeaderInfo};
 use crate::config::SimConfig;
 use crate::error::{Result, SimError, check_positive, check_range, invalid};
 use crate::sensing::{LaneNeighbours, Neighbour, Neighbours};
 use crate::sim::{Collision, Control, Simulation, VehicleId, VehicleSpec, VehicleState};
 
-/// A slower leader placed ahead of the ego at the start (the paper's "typical initial condition").
+/// A slower leader placed ahead of the ego at the start (the paper's "typical initial condition":
+/// the leader at 12.89 m/s, the ego at 13.89 m/s; the paper gives no gap).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LeaderStart {
-    /// Bumper-to-bumper gap ahead of the ego, m.
+    /// Bumper-to-bumper gap ahead of the ego, m. Ours: the paper gives only the two speeds.
     pub gap: f64,
-    /// Its speed, m/s; it is also its desired speed (its speed factor is fixed to match), so it
-    /// keeps driving slower than the ego wants to.
+    /// Its speed at the start, m/s (paper: 12.89).
     pub speed: f64,
+    /// Its desired speed for the rest of the episode.
+    pub desired_speed: LeaderDesiredSpeed,
+}
+
+impl Default for LeaderStart {
+    fn default() -> Self {
+        Self {
+            gap: 30.0,
+            speed: 12.89,
+            desired_speed: LeaderDesiredSpeed::Start,
+        }
+    }
+}
+
+/// What the placed leader drives at after the start. The paper names only its initial speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LeaderDesiredSpeed {
+    /// Its start speed: its speed factor is fixed to `speed / speed_limit`, so it keeps driving
+    /// slower than the ego wants to for the whole episode.
+    #[default]
+    Start,
+    /// Its own, drawn from the traffic's speed-factor distribution like any inserted vehicle: a
+    /// SUMO vehicle given a departure speed then accelerates to its own desired speed.
+    Drawn,
+}
+
+/// How an episode places the ego.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartProtocol {
+    /// The typical initial condition: the ego behind [`ScenarioConfig::leader`].
+    #[default]
+    Typical,
+    /// The ego alone in the cleared region, behind whatever traffic the warm-up left ahead.
+    Traffic,
 }
 
 /// How an ego episode starts and ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ScenarioConfig {
     /// Traffic-only warm-up before the ego appears, s. The default, 80 s, lets vehicles inserted at
     /// the start reach the road end (1000 m at 13.89 m/s takes 72 s), so the ego starts in steady
@@ -39,8 +77,10 @@ pub struct ScenarioConfig {
     pub ego_position: f64,
     /// The ego's initial speed, m/s (paper: 13.89).
     pub ego_speed: f64,
-    /// The slower leader (paper: 12.89 m/s); `None` starts behind whatever traffic is there.
-    pub leader: Option<LeaderStart>,
+    /// Whether the ego starts behind a placed leader or in traffic as the warm-up left it.
+    pub start: StartProtocol,
+    /// The placed leader of [`StartProtocol::Typical`] (paper: 12.89 m/s); unused otherwise.
+    pub leader: LeaderStart,
     /// Traffic in the ego's lane within this distance behind the ego's rear or ahead of the
     /// placed leader (or the ego, without leader) is removed when the ego appears, m.
     pub clearance: f64,
@@ -56,10 +96,8 @@ impl Default for ScenarioConfig {
             ego_lane: 0,
             ego_position: 50.0,
             ego_speed: 13.89,
-            leader: Some(LeaderStart {
-                gap: 30.0,
-                speed: 12.89,
-            }),
+            start: StartProtocol::Typical,
+            leader: LeaderStart::default(),
             clearance: 15.0,
             time_limit: 120.0,
         }
@@ -86,7 +124,8 @@ impl ScenarioConfig {
             sim.road.length,
         )?;
         check_range("scenario.ego_speed", self.ego_speed, 0.0, 1e3)?;
-        if let Some(l) = self.leader {
+        if self.start == StartProtocol::Typical {
+            let l = self.leader;
             check_range("scenario.leader.gap", l.gap, 0.0, sim.road.length)?;
             check_positive("scenario.leader.speed", l.speed)?;
             if self.ego_position + l.gap + sim.traffic.length > sim.road.length {
@@ -210,7 +249,8 @@ impl<B: Backend> EgoEpisode<B> {
         };
         self.sim.advance((simulated / cfg.dt).round() as u64)?;
         let ego_rear = sc.ego_position - cfg.ego.length;
-        let ahead = match sc.leader {
+        let leader = (sc.start == StartProtocol::Typical).then_some(sc.leader);
+        let ahead = match leader {
             Some(l) => sc.ego_position + l.gap + cfg.traffic.length,
             None => sc.ego_position,
         };
@@ -226,18 +266,27 @@ impl<B: Backend> EgoEpisode<B> {
             control: Control::Acceleration,
             speed_factor: None,
         })?;
-        if let Some(l) = sc.leader {
+        if let Some(l) = leader {
             self.sim.add_vehicle(VehicleSpec {
                 lane: sc.ego_lane,
                 pos: ahead,
                 speed: l.speed,
                 control: Control::Model,
-                speed_factor: Some(l.speed / cfg.road.speed_limit),
+                speed_factor: match l.desired_speed {
+                    LeaderDesiredSpeed::Start => Some(l.speed / cfg.road.speed_limit),
+                    LeaderDesiredSpeed::Drawn => None,
+                },
             })?;
         }
         self.sim.flush_insertions()?;
         self.start_step = self.sim.steps();
         self.status = EpisodeStatus::Running;
+        self.read_ego()
+    }
+
+    /// Reads the ego's state and neighbours again, after vehicles were added or removed through
+    /// [`EgoEpisode::backend_mut`].
+    pub fn refresh(&mut self) -> Result<()> {
         self.read_ego()
     }
 
@@ -279,6 +328,28 @@ impl<B: Backend> EgoEpisode<B> {
             EpisodeStatus::Running
         };
         Ok(self.status)
+    }
+
+    /// The speed the safe-speed check ([`crate::SafetyChecks::safe_speed`]) caps the ego's next
+    /// speed at, given the state after the last step: the car-following model's safe speed behind
+    /// the ego's current leader (`None` when the check is off or no leader is sensed). A command
+    /// whose next speed `v + a dt` stays at or below it is carried out unchanged.
+    pub fn speed_cap(&self) -> Option<f64> {
+        let cfg = self.sim.config();
+        let leader = self.neighbours.own.leader;
+        if !cfg.ego.safety.safe_speed || !leader.is_present() {
+            return None;
+        }
+        let info = LeaderInfo {
+            gap: leader.gap,
+            speed: leader.speed,
+            decel: cfg.traffic.apparent_decel,
+        };
+        Some(
+            cfg.car_follow_model()
+                .safe_speed(self.ego_state.speed, &info, cfg.dt)
+                .max(0.0),
+        )
     }
 
     /// Seconds since the ego appeared.

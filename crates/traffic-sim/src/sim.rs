@@ -7,10 +7,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-use crate::car_following::{CarFollowModel, CarFollowing, CarFollowingKind, LeaderInfo};
+use crate::car_following::{CarFollowModel, CarFollowing, LeaderInfo};
 use crate::config::SimConfig;
 use crate::error::{Result, SimError, invalid};
-use crate::krauss::Krauss;
 use crate::mobil::{MobilCase, mobil_advantage};
 use crate::sensing::{LaneNeighbours, Neighbour, Neighbours};
 
@@ -207,10 +206,7 @@ impl Simulation {
     /// Builds an empty road after validating `cfg`.
     pub fn new(cfg: SimConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
-        let model = match cfg.car_following {
-            CarFollowingKind::Krauss => CarFollowModel::Krauss(Krauss::from_vtype(&cfg.traffic)),
-            CarFollowingKind::Idm(idm) => CarFollowModel::Idm(idm),
-        };
+        let model = cfg.car_follow_model();
         let vt = &cfg.traffic;
         let speed_factor = Normal::new(vt.speed_factor_mean, vt.speed_factor_dev)
             .map_err(|e| invalid("traffic.speed_factor_dev", e.to_string()))?;

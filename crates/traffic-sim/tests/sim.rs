@@ -2,7 +2,7 @@
 
 use traffic_sim::{
     CollisionSide, Control, EgoEpisode, EpisodeStatus, FlowConfig, LaneChangeConfig, RoadConfig,
-    ScenarioConfig, SimConfig, SimError, Simulation, VehicleSpec, VehicleType,
+    ScenarioConfig, SimConfig, SimError, Simulation, StartProtocol, VehicleSpec, VehicleType,
 };
 
 fn quiet(lanes: usize) -> SimConfig {
@@ -441,7 +441,7 @@ fn typical_start_places_ego_and_slower_leader() {
 #[test]
 fn episode_ends_at_road_end_and_refuses_more_steps() {
     let sc = ScenarioConfig {
-        leader: None,
+        start: StartProtocol::Traffic,
         ..ScenarioConfig::default()
     };
     let cfg = SimConfig {

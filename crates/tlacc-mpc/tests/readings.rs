@@ -1,0 +1,115 @@
+//! The readings of eq. (22) the paper leaves open: a gap cost that charges only a shortfall below
+//! `d_safe`, and a bound on the first input (a simulator's safe-speed cap known at decision time).
+
+use tlacc_mpc::{ConfigError, CostForm, GapCost, LaneKind, LaneMpc, MpcConfig, MpcError, State};
+
+fn shortfall() -> MpcConfig {
+    MpcConfig {
+        gap_cost: GapCost::ShortfallOnly,
+        ..MpcConfig::default()
+    }
+}
+
+/// The current-lane cost with the shortfall-only gap term, written out with its own simulation
+/// loop from the defaults (w1 0.5, w3 0.72, w4 0.5, d_safe 25, v_safe 13.89, d_min 5, rho 100).
+fn independent_cost(x0: [f64; 7], u: &[f64]) -> f64 {
+    let ts = 0.1;
+    let [mut dp, _df, mut v, vp, _vf, mut a, _j] = x0;
+    let mut cost = 0.0;
+    for &uk in u {
+        dp += ts * (vp - v);
+        v += ts * a;
+        let jerk = (uk - a) / ts;
+        a = uk;
+        cost += 0.5 * (25.0 - dp).max(0.0)
+            + 0.72 * (v - 13.89).abs()
+            + 0.5 * jerk.abs()
+            + 100.0 * (5.0 - dp).max(0.0);
+    }
+    cost
+}
+
+#[test]
+fn a_far_leader_costs_nothing_with_shortfall_only() {
+    // 40 m behind a leader at the ego's own speed, at v_safe: no gap below 25 m, no speed error,
+    // no jerk with u = 0, so J* = 0 by hand. Eq. (22) as written charges 0.5 * 15 per step: 37.5.
+    let x0 = State::from_array([40.0, 40.0, 13.89, 13.89, 13.89, 0.0, 0.0]);
+    let mut mpc = LaneMpc::new(&shortfall(), LaneKind::Current).unwrap();
+    let plan = mpc.solve(&x0).unwrap();
+    assert!(plan.cost.abs() < 1e-6, "{}", plan.cost);
+    let mut sym = LaneMpc::new(&MpcConfig::default(), LaneKind::Current).unwrap();
+    assert!((sym.solve(&x0).unwrap().cost - 37.5).abs() < 1e-5);
+    // The target lane charges the follower the same way: 40 m behind is not a cost either.
+    let mut target = LaneMpc::new(&shortfall(), LaneKind::Target).unwrap();
+    assert!(target.solve(&x0).unwrap().cost.abs() < 1e-6);
+}
+
+#[test]
+fn shortfall_optimum_is_not_beaten_by_any_perturbation() {
+    // 25.3 m behind a leader 1 m/s slower, 0.5 m/s below v_safe: the gap crosses d_safe within
+    // the horizon, so the kink is active; a plan near the optimum must balance speed and gap.
+    let x = [25.3, 30.0, 13.39, 12.89, 13.0, 0.3, 0.0];
+    let mut mpc = LaneMpc::new(&shortfall(), LaneKind::Current).unwrap();
+    let plan = mpc.solve(&State::from_array(x)).unwrap();
+    let j = independent_cost(x, &plan.u);
+    assert!(
+        (j - plan.cost).abs() < 1e-9 * (1.0 + j),
+        "{j} vs {}",
+        plan.cost
+    );
+    let (lo, hi) = (-4.5, 2.6);
+    let mut rng = 0x2545F4914F6CDD1Du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for scale in [1e-3, 1e-2, 0.1, 1.0] {
+        for _ in 0..200 {
+            let u: Vec<f64> = plan
+                .u
+                .iter()
+                .map(|u| (u + scale * next()).clamp(lo, hi))
+                .collect();
+            assert!(independent_cost(x, &u) >= j - 1e-7, "{u:?}");
+        }
+    }
+}
+
+#[test]
+fn shortfall_only_needs_the_absolute_form() {
+    let cfg = MpcConfig {
+        cost_form: CostForm::Quadratic,
+        ..shortfall()
+    };
+    assert!(matches!(
+        LaneMpc::new(&cfg, LaneKind::Current),
+        Err(MpcError::Config(ConfigError::Unsupported(_)))
+    ));
+}
+
+#[test]
+fn first_input_bound_holds_and_is_softened_below_a_min() {
+    // Far leader, 2 m/s below v_safe: with the jerk costed per 0.1 s step (w4 0.05 on m/s³)
+    // the unbounded plan accelerates at once (on raw m/s³, w4 0.5, it would not move at all).
+    let x0 = State::from_array([80.0, 40.0, 11.89, 13.89, 13.89, 0.0, 0.0]);
+    let mut cfg = shortfall();
+    cfg.weights.w4 = 0.05;
+    let mut mpc = LaneMpc::new(&cfg, LaneKind::Current).unwrap();
+    let free = mpc.solve(&x0).unwrap();
+    assert!(free.first() > 1.0, "{:?}", free.u);
+    let bounded = mpc.solve_bounded(&x0, Some(0.5)).unwrap();
+    assert!(bounded.first() <= 0.5 + 1e-12, "{:?}", bounded.u);
+    assert!(bounded.first() > 0.4, "{:?}", bounded.u);
+    // A bound above a_max changes nothing.
+    let loose = mpc.solve_bounded(&x0, Some(10.0)).unwrap();
+    assert!((loose.cost - free.cost).abs() < 1e-9);
+    // A cap that brakes harder than a_min: the first input is a_min, and the problem is solved.
+    let hard = mpc.solve_bounded(&x0, Some(-20.0)).unwrap();
+    assert!((hard.first() + 4.5).abs() < 1e-6, "{:?}", hard.u);
+    assert!(matches!(
+        mpc.solve_bounded(&x0, Some(f64::NAN)),
+        Err(MpcError::NanInputBound)
+    ));
+}

@@ -1,0 +1,99 @@
+//! One episode of one controller, step by step, as CSV on standard output: what a table's row
+//! hides (why an episode changed lanes twice, where its jerk came from).
+//!
+//! ```text
+//! cargo run --release --example trace -- --controller tlacc --seed 3123621641968 \
+//!     --config configs/eval/typical-start.toml > trace.csv
+//! ```
+//!
+//! Columns: time, lane, position, speed, acceleration, jerk, the observation's gaps and speeds
+//! (eq. 11), the safe-speed cap, whether it changed the command, the action, and the reward.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use lanechange::eval::controllers;
+use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
+
+#[derive(Parser)]
+#[command(about = "Print one episode step by step as CSV")]
+struct Args {
+    /// Controller (pasac, tlacc, acc, rule).
+    #[arg(long, default_value = "tlacc")]
+    controller: String,
+    /// Episode seed (e.g. a `seed` of `results.json`).
+    #[arg(long)]
+    seed: u64,
+    /// Traffic density, veh/s.
+    #[arg(long, default_value_t = 0.11)]
+    density: f64,
+    /// TOML file with `EnvConfig` fields.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// PASAC checkpoint.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    let mut cfg: EnvConfig = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?
+        }
+        None => EnvConfig::default(),
+    };
+    cfg.sim.flow.rate = args.density;
+    let mut env = LaneChangeEnv::new(cfg, args.seed).map_err(|e| e.to_string())?;
+    let mut ctrl = controllers::build(&args.controller, &cfg, args.checkpoint.as_deref())
+        .map_err(|e| e.to_string())?;
+    let mut obs = env.reset(args.seed).map_err(|e| e.to_string())?;
+    ctrl.reset();
+    println!(
+        "t,lane,x,speed,accel,jerk,d_p,v_p,d_f,d_tp,v_tp,d_tf,v_tf,cap,cap_intervened,cmd_accel,cmd_change,lane_changed,reward"
+    );
+    loop {
+        let a = ctrl.act(&obs).map_err(|e| e.to_string())?;
+        let cap = obs.speed_cap;
+        let s = env.step(a).map_err(|e| e.to_string())?;
+        let ego = env.episode().ego().map_err(|e| e.to_string())?;
+        let o = &s.obs;
+        println!(
+            "{:.1},{},{:.2},{:.3},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{:.3},{},{},{:.5}",
+            s.info.time,
+            ego.lane,
+            ego.pos,
+            o.v_ego,
+            o.a_ego,
+            o.jerk,
+            o.d_p,
+            o.v_p,
+            o.d_f,
+            o.d_tp,
+            o.v_tp,
+            o.d_tf,
+            o.v_tf,
+            cap.map_or(String::new(), |c| format!("{c:.3}")),
+            u8::from(s.info.cap_intervened),
+            a.accel,
+            u8::from(a.change_lane),
+            u8::from(s.info.lane_changed),
+            s.reward
+        );
+        obs = s.obs;
+        if s.terminated || s.truncated {
+            return Ok(());
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
