@@ -1,10 +1,16 @@
 //! Training PASAC on the lane-change environment (Algorithm 1 with Table 2's hyperparameters):
 //! the loop, its CSV log and its checkpoints.
 
+use std::cell::Cell;
 use std::fs::File;
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
-use pasac::{Agent, Bound, Device, HybridAction, HybridActionSpace, PasacConfig, Transition};
+use std::ops::ControlFlow;
+
+use pasac::{
+    Agent, Bound, Device, HybridAction, HybridActionSpace, PasacConfig, StepOutcome, TrainEvent,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::env::{Action, EnvConfig, LaneChangeEnv, OBS_DIM};
@@ -98,10 +104,87 @@ struct Means {
     qm: f64,
 }
 
+/// What the adapter saw of the episode in progress, for the log row.
+#[derive(Debug, Default, Clone, Copy)]
+struct EpisodeLog {
+    reward: f64,
+    steps: u64,
+    collided: bool,
+}
+
+/// The lane-change environment as `pasac` trains on it: observations normalised by
+/// [`EnvConfig::obs`], the hybrid action decoded into [`Action`], and, with
+/// `bootstrap_at_road_end`, the road end handed to the learner as a truncation.
+pub struct PasacEnv {
+    env: LaneChangeEnv,
+    bootstrap_at_road_end: bool,
+    seed: u64,
+    log: EpisodeLog,
+    /// The last finished episode, shared with the training callback (which cannot borrow the
+    /// environment while the loop drives it).
+    finished: Rc<Cell<EpisodeLog>>,
+}
+
+impl PasacEnv {
+    /// Wraps `env`.
+    pub fn new(env: LaneChangeEnv, bootstrap_at_road_end: bool) -> Self {
+        Self {
+            env,
+            bootstrap_at_road_end,
+            seed: 0,
+            log: EpisodeLog::default(),
+            finished: Rc::default(),
+        }
+    }
+
+    /// The wrapped environment.
+    pub fn inner(&self) -> &LaneChangeEnv {
+        &self.env
+    }
+}
+
+impl pasac::Environment for PasacEnv {
+    type Error = EvalError;
+
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    /// `None` starts the episode after the last one (its seed plus one).
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<()> {
+        self.seed = seed.unwrap_or(self.seed.wrapping_add(1));
+        let o = self.env.reset(self.seed)?;
+        obs.copy_from_slice(&o.normalized(&self.env.config().obs));
+        self.log = EpisodeLog::default();
+        Ok(())
+    }
+
+    fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> Result<StepOutcome> {
+        let s = self.env.step(Action {
+            accel: f64::from(action.continuous[0]),
+            change_lane: action.discrete == 1,
+        })?;
+        next_obs.copy_from_slice(&s.obs.normalized(&self.env.config().obs));
+        let road_end = self.bootstrap_at_road_end
+            && matches!(s.info.status, traffic_sim::EpisodeStatus::ReachedEnd);
+        self.log.reward += s.reward;
+        self.log.steps += 1;
+        self.log.collided = matches!(s.info.status, traffic_sim::EpisodeStatus::Collision(_));
+        if s.terminated || s.truncated {
+            self.finished.set(self.log);
+        }
+        Ok(StepOutcome {
+            reward: s.reward as f32,
+            terminated: s.terminated && !road_end,
+            truncated: s.truncated || road_end,
+        })
+    }
+}
+
 /// Trains a fresh agent for `cfg.steps` steps, writing `train_log.csv`, `train_config.json`,
 /// periodic `checkpoint_<step>.pasac` and `final.pasac` into `out`. `on_step` is called after
 /// every environment step with the step count (for a progress bar), `on_episode` after every
-/// finished episode.
+/// finished episode. Episode `k` of the run has seed [`training_episode_seed`]`(cfg.seed, k)`.
 pub fn train(
     cfg: &TrainConfig,
     out: &Path,
@@ -124,78 +207,83 @@ pub fn train(
     )?;
     let log_path = out.join("train_log.csv");
     let mut log = csv::Writer::from_writer(File::create(&log_path).map_err(io(&log_path))?);
-    let mut env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
-    let scale = cfg.env.obs;
-    let mut episode = 0u64;
-    let mut obs = env
-        .reset(training_episode_seed(cfg.seed, episode))?
-        .normalized(&scale);
-    let mut action = HybridAction::zeros(agent.action_space());
-    let (mut ep_reward, mut ep_steps, mut means) = (0.0f64, 0u64, Means::default());
-    for step in 1..=cfg.steps {
-        agent.act_into(&obs, &mut action);
-        let s = env.step(Action {
-            accel: f64::from(action.continuous[0]),
-            change_lane: action.discrete == 1,
-        })?;
-        let next = s.obs.normalized(&scale);
-        let road_end = cfg.bootstrap_at_road_end
-            && matches!(s.info.status, traffic_sim::EpisodeStatus::ReachedEnd);
-        agent.observe(Transition {
-            obs: &obs,
-            action: &action,
-            reward: s.reward as f32,
-            next_obs: &next,
-            terminated: s.terminated && !road_end,
-            truncated: s.truncated || road_end,
-        });
-        for _ in 0..agent.config().gradient_steps {
-            let Some(u) = agent.update() else { break };
-            means.n += 1;
-            means.q += f64::from(u.q_loss);
-            means.v += f64::from(u.v_loss);
-            means.pi += f64::from(u.actor_loss);
-            means.ent += f64::from(u.entropy);
-            means.qm += f64::from(0.5 * (u.q1_mean + u.q2_mean));
-        }
-        ep_reward += s.reward;
-        ep_steps += 1;
-        obs = next;
-        on_step(step);
-        if s.terminated || s.truncated {
-            episode += 1;
-            let n = f64::from(means.n.max(1));
-            let row = TrainLogRow {
-                step,
-                episode,
-                episode_reward: ep_reward,
-                episode_steps: ep_steps,
-                q_loss: means.q / n,
-                v_loss: means.v / n,
-                policy_loss: means.pi / n,
-                entropy: means.ent / n,
-                q_mean: means.qm / n,
-                collided: matches!(s.info.status, traffic_sim::EpisodeStatus::Collision(_)),
-            };
-            log.serialize(row)
-                .map_err(|e| invalid("train log", e.to_string()))?;
-            log.flush().map_err(io(&log_path))?;
-            on_episode(Progress { step, row });
-            (ep_reward, ep_steps, means) = (0.0, 0, Means::default());
-            obs = env
-                .reset(training_episode_seed(cfg.seed, episode))?
-                .normalized(&scale);
-        }
-        if cfg.checkpoint_every > 0 && step % cfg.checkpoint_every == 0 && step < cfg.steps {
-            agent.save(out.join(format!("checkpoint_{step}.pasac")))?;
-        }
+    let env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
+    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end);
+    let finished = env.finished.clone();
+    let mut means = Means::default();
+    let mut episodes = 0u64;
+    let result = pasac::train(
+        &mut agent,
+        &mut env,
+        cfg.steps,
+        |k| Some(training_episode_seed(cfg.seed, k)),
+        |agent, event| -> ControlFlow<EvalError> {
+            match event {
+                TrainEvent::Update(u) => {
+                    means.n += 1;
+                    means.q += f64::from(u.q_loss);
+                    means.v += f64::from(u.v_loss);
+                    means.pi += f64::from(u.actor_loss);
+                    means.ent += f64::from(u.entropy);
+                    means.qm += f64::from(0.5 * (u.q1_mean + u.q2_mean));
+                }
+                TrainEvent::EpisodeEnd {
+                    episode, env_steps, ..
+                } => {
+                    episodes = episode;
+                    let ep = finished.get();
+                    let n = f64::from(means.n.max(1));
+                    let row = TrainLogRow {
+                        step: env_steps,
+                        episode,
+                        episode_reward: ep.reward,
+                        episode_steps: ep.steps,
+                        q_loss: means.q / n,
+                        v_loss: means.v / n,
+                        policy_loss: means.pi / n,
+                        entropy: means.ent / n,
+                        q_mean: means.qm / n,
+                        collided: ep.collided,
+                    };
+                    if let Err(e) = log.serialize(row) {
+                        return ControlFlow::Break(invalid("train log", e.to_string()));
+                    }
+                    if let Err(e) = log.flush() {
+                        return ControlFlow::Break(io(&log_path)(e));
+                    }
+                    on_episode(Progress {
+                        step: env_steps,
+                        row,
+                    });
+                    means = Means::default();
+                }
+                TrainEvent::StepEnd { step } => {
+                    on_step(step);
+                    if cfg.checkpoint_every > 0
+                        && step % cfg.checkpoint_every == 0
+                        && step < cfg.steps
+                        && let Err(e) = agent.save(out.join(format!("checkpoint_{step}.pasac")))
+                    {
+                        return ControlFlow::Break(e.into());
+                    }
+                }
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    let outcome = result.map_err(|e| match e {
+        pasac::TrainError::Env { source, .. } => source,
+        other => invalid("training", other.to_string()),
+    })?;
+    if let Some(e) = outcome.stopped {
+        return Err(e);
     }
     let checkpoint = out.join("final.pasac");
     agent.save(&checkpoint)?;
     Ok(TrainOutcome {
         checkpoint,
         log: log_path,
-        episodes: episode,
+        episodes,
     })
 }
 

@@ -20,13 +20,23 @@ pub struct StepOutcome {
 }
 
 /// An episodic environment with flat `f32` observations and hybrid actions.
+///
+/// Seeding follows Gymnasium: `reset(Some(seed), ..)` starts the episode that seed names,
+/// `reset(None, ..)` continues the environment's own random stream. Both calls can fail with
+/// the environment's own error type, which [`train`] and [`evaluate`] hand back unchanged.
 pub trait Environment {
+    /// What a reset or a step can fail with.
+    type Error: std::error::Error + 'static;
     /// Observation width.
     fn obs_dim(&self) -> usize;
     /// Starts an episode, writing its first observation into `obs` (`obs_dim` long).
-    fn reset(&mut self, obs: &mut [f32]);
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), Self::Error>;
     /// Applies `action`, writing the next observation into `next_obs`.
-    fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> StepOutcome;
+    fn step(
+        &mut self,
+        action: &HybridAction,
+        next_obs: &mut [f32],
+    ) -> Result<StepOutcome, Self::Error>;
 }
 
 /// Progress reported to the [`train`] callback.
@@ -34,7 +44,7 @@ pub trait Environment {
 pub enum TrainEvent<'a> {
     /// A gradient step was taken.
     Update(&'a UpdateStats),
-    /// An episode finished (terminated or truncated).
+    /// An episode finished (terminated or truncated); reported before the next one starts.
     EpisodeEnd {
         /// Episodes finished so far, this one included.
         episode: u64,
@@ -44,6 +54,14 @@ pub enum TrainEvent<'a> {
         length: u64,
         /// The agent's environment steps so far.
         env_steps: u64,
+        /// The last step's outcome.
+        last: StepOutcome,
+    },
+    /// An environment step and its updates are done (and, at an episode end, the next episode
+    /// has started): the point for periodic checkpoints or evaluation.
+    StepEnd {
+        /// Environment steps taken in this call so far.
+        step: u64,
     },
 }
 
@@ -58,34 +76,61 @@ pub struct TrainSummary {
     pub episodes: u64,
 }
 
+/// Why [`train`] or [`evaluate`] stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError<E: std::error::Error + 'static> {
+    /// The environment's observation width is not the agent's.
+    #[error("the environment's observations are {env} wide, the agent's {agent}")]
+    ObsDim {
+        /// The environment's width.
+        env: usize,
+        /// The agent's width.
+        agent: usize,
+    },
+    /// The environment failed.
+    #[error("environment step {step}: {source}")]
+    Env {
+        /// Environment steps taken in this call before the failure.
+        step: u64,
+        /// The environment's error.
+        #[source]
+        source: E,
+    },
+}
+
 /// Runs `steps` environment steps of Algorithm 1: act (stochastic policy, uniform during the
 /// warm-up), step, observe, then [`gradient_steps`](crate::PasacConfig::gradient_steps) updates
-/// once the agent is [`ready`](Agent::ready). Episodes restart on termination or truncation. The
-/// callback sees every update and every episode end; returning `ControlFlow::Break(())` stops
-/// early.
+/// once the agent is [`ready`](Agent::ready). Episode `k` (from 0) starts with
+/// `reset(episode_seed(k))`; episodes restart on termination or truncation.
 ///
-/// # Panics
-/// If the environment's observation width is not the agent's.
-pub fn train<E: Environment>(
+/// The callback sees the agent (to save or evaluate it) with every update, episode end and step
+/// end; returning `ControlFlow::Break(b)` stops early and hands `b` back in
+/// [`TrainOutcome::stopped`].
+pub fn train<E: Environment, B>(
     agent: &mut Agent,
     env: &mut E,
     steps: u64,
-    mut callback: impl FnMut(TrainEvent<'_>) -> ControlFlow<()>,
-) -> TrainSummary {
+    mut episode_seed: impl FnMut(u64) -> Option<u64>,
+    mut callback: impl FnMut(&mut Agent, TrainEvent<'_>) -> ControlFlow<B>,
+) -> Result<TrainOutcome<B>, TrainError<E::Error>> {
     let n = env.obs_dim();
-    assert_eq!(
-        n,
-        agent.obs_dim(),
-        "environment and agent observation widths differ"
-    );
+    if n != agent.obs_dim() {
+        return Err(TrainError::ObsDim {
+            env: n,
+            agent: agent.obs_dim(),
+        });
+    }
     let (mut obs, mut next) = (vec![0.0; n], vec![0.0; n]);
     let mut action = HybridAction::zeros(agent.action_space());
     let mut summary = TrainSummary::default();
     let (mut ep_return, mut ep_len) = (0.0f32, 0u64);
-    env.reset(&mut obs);
-    'outer: while summary.env_steps < steps {
+    let env_err = |step: u64| move |source| TrainError::Env { step, source };
+    env.reset(episode_seed(0), &mut obs).map_err(env_err(0))?;
+    while summary.env_steps < steps {
         agent.act_into(&obs, &mut action);
-        let out = env.step(&action, &mut next);
+        let out = env
+            .step(&action, &mut next)
+            .map_err(env_err(summary.env_steps))?;
         agent.observe(Transition {
             obs: &obs,
             action: &action,
@@ -97,55 +142,92 @@ pub fn train<E: Environment>(
         summary.env_steps += 1;
         ep_return += out.reward;
         ep_len += 1;
-        let mut stop = false;
+        let mut stop = None;
         for _ in 0..agent.config().gradient_steps {
             match agent.update() {
                 Some(stats) => {
                     summary.updates += 1;
-                    stop |= callback(TrainEvent::Update(&stats)).is_break();
+                    if let ControlFlow::Break(b) = callback(agent, TrainEvent::Update(&stats)) {
+                        stop = stop.or(Some(b));
+                    }
                 }
                 None => break,
             }
         }
         if out.terminated || out.truncated {
             summary.episodes += 1;
-            stop |= callback(TrainEvent::EpisodeEnd {
+            let event = TrainEvent::EpisodeEnd {
                 episode: summary.episodes,
                 episode_return: ep_return,
                 length: ep_len,
                 env_steps: agent.env_steps(),
-            })
-            .is_break();
+                last: out,
+            };
+            if let ControlFlow::Break(b) = callback(agent, event) {
+                stop = stop.or(Some(b));
+            }
             ep_return = 0.0;
             ep_len = 0;
-            env.reset(&mut obs);
+            env.reset(episode_seed(summary.episodes), &mut obs)
+                .map_err(env_err(summary.env_steps))?;
         } else {
             std::mem::swap(&mut obs, &mut next);
         }
-        if stop {
-            break 'outer;
+        let step = summary.env_steps;
+        if let ControlFlow::Break(b) = callback(agent, TrainEvent::StepEnd { step }) {
+            stop = stop.or(Some(b));
+        }
+        if stop.is_some() {
+            return Ok(TrainOutcome {
+                summary,
+                stopped: stop,
+            });
         }
     }
-    summary
+    Ok(TrainOutcome {
+        summary,
+        stopped: None,
+    })
+}
+
+/// What [`train`] did: its totals, and the callback's break value if it stopped early.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainOutcome<B> {
+    /// Steps, updates and episodes.
+    pub summary: TrainSummary,
+    /// `Some(b)` when the callback returned `ControlFlow::Break(b)`.
+    pub stopped: Option<B>,
 }
 
 /// Mean undiscounted return of the deterministic policy over `episodes` episodes, each cut at
-/// `max_steps` steps.
+/// `max_steps` steps; episode `k` starts with `reset(episode_seed(k))`.
 pub fn evaluate<E: Environment>(
     agent: &mut Agent,
     env: &mut E,
     episodes: usize,
     max_steps: usize,
-) -> f32 {
+    mut episode_seed: impl FnMut(u64) -> Option<u64>,
+) -> Result<f32, TrainError<E::Error>> {
     let n = env.obs_dim();
+    if n != agent.obs_dim() {
+        return Err(TrainError::ObsDim {
+            env: n,
+            agent: agent.obs_dim(),
+        });
+    }
     let (mut obs, mut next) = (vec![0.0; n], vec![0.0; n]);
     let mut action = HybridAction::zeros(agent.action_space());
     let mut total = 0.0f64;
-    for _ in 0..episodes {
-        env.reset(&mut obs);
+    let mut step = 0u64;
+    for k in 0..episodes {
+        env.reset(episode_seed(k as u64), &mut obs)
+            .map_err(|source| TrainError::Env { step, source })?;
         for _ in 0..max_steps {
             agent.act_deterministic_into(&obs, &mut action);
-            let out = env.step(&action, &mut next);
+            let out = env
+                .step(&action, &mut next)
+                .map_err(|source| TrainError::Env { step, source })?;
+            step += 1;
             total += f64::from(out.reward);
             if out.terminated || out.truncated {
                 break;
@@ -153,5 +235,5 @@ pub fn evaluate<E: Environment>(
             std::mem::swap(&mut obs, &mut next);
         }
     }
-    (total / episodes.max(1) as f64) as f32
+    Ok((total / episodes.max(1) as f64) as f32)
 }

@@ -42,13 +42,14 @@
 //!
 //! let mut env = TwoStepReach::new(42);
 //! let mut last = None;
-//! let summary = train(&mut agent, &mut env, 300, |event| {
+//! // Episode k starts from the environment's own stream (`None`); `Some(seed)` names it.
+//! let outcome = train(&mut agent, &mut env, 300, |_k| None, |_agent, event| {
 //!     if let TrainEvent::Update(stats) = event {
 //!         last = Some(stats.q_loss); // also v_loss, actor_loss, entropy, q1_mean, alpha, ...
 //!     }
-//!     ControlFlow::Continue(())
-//! });
-//! assert_eq!(summary.updates, 201);
+//!     ControlFlow::<()>::Continue(())
+//! })?;
+//! assert_eq!(outcome.summary.updates, 201);
 //! assert!(last.unwrap().is_finite());
 //!
 //! // The same cycle by hand.
@@ -132,7 +133,9 @@ pub mod toy;
 pub use agent::{Agent, UpdateStats};
 pub use burn::tensor::Device;
 pub use config::PasacConfig;
-pub use env::{Environment, StepOutcome, TrainEvent, TrainSummary, evaluate, train};
+pub use env::{
+    Environment, StepOutcome, TrainError, TrainEvent, TrainOutcome, TrainSummary, evaluate, train,
+};
 pub use error::{AgentError, CheckpointError, ConfigError, SpaceError};
 pub use replay::{ReplayBuffer, Transition};
 pub use space::{Bound, HybridAction, HybridActionSpace};

@@ -44,26 +44,37 @@ impl TwoStepReach {
 }
 
 impl Environment for TwoStepReach {
+    type Error = std::convert::Infallible;
+
     fn obs_dim(&self) -> usize {
         2
     }
 
-    fn reset(&mut self, obs: &mut [f32]) {
+    /// `Some(seed)` reseeds the start positions' generator; `None` draws the next one.
+    fn reset(&mut self, seed: Option<u64>, obs: &mut [f32]) -> Result<(), Self::Error> {
+        if let Some(seed) = seed {
+            self.rng = StdRng::seed_from_u64(seed);
+        }
         self.x = self.rng.random_range(-1.6..1.6);
         self.t = 0;
         obs.copy_from_slice(&[self.x, 0.0]);
+        Ok(())
     }
 
-    fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> StepOutcome {
+    fn step(
+        &mut self,
+        action: &HybridAction,
+        next_obs: &mut [f32],
+    ) -> Result<StepOutcome, Self::Error> {
         let m = action.continuous[0].clamp(0.0, 1.0);
         self.x += if action.discrete == 1 { m } else { -m };
         self.t += 1;
         next_obs.copy_from_slice(&[self.x, self.t as f32]);
         let done = self.t >= 2;
-        StepOutcome {
+        Ok(StepOutcome {
             reward: if done { 1.0 - self.x.abs() } else { 0.0 },
             terminated: done,
             truncated: false,
-        }
+        })
     }
 }

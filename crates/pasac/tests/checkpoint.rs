@@ -17,9 +17,14 @@ fn trained_agent() -> Agent {
     };
     let mut agent =
         Agent::new(config, 2, TwoStepReach::action_space(), common::device(), 3).unwrap();
-    train(&mut agent, &mut TwoStepReach::new(3), 150, |_| {
-        ControlFlow::Continue(())
-    });
+    train(
+        &mut agent,
+        &mut TwoStepReach::new(3),
+        150,
+        |_| None,
+        |_, _| ControlFlow::<()>::Continue(()),
+    )
+    .unwrap();
     assert!(agent.updates() > 50);
     agent
 }
@@ -69,9 +74,14 @@ fn round_trip_keeps_policy_networks_and_counters() {
     assert!(back.to_checkpoint_bytes().unwrap() == agent.to_checkpoint_bytes().unwrap());
     // And training goes on from the loaded agent (its replay buffer starts empty: updates
     // resume once it holds a batch of 32).
-    train(&mut back, &mut TwoStepReach::new(4), 100, |_| {
-        ControlFlow::Continue(())
-    });
+    train(
+        &mut back,
+        &mut TwoStepReach::new(4),
+        100,
+        |_| None,
+        |_, _| ControlFlow::<()>::Continue(()),
+    )
+    .unwrap();
     assert_eq!(back.updates(), agent.updates() + 100 - 31);
     let again = Agent::load_checked(&path, common::device(), 2, &TwoStepReach::action_space());
     assert!(again.is_ok());

@@ -28,12 +28,19 @@ fn run(seed: u64) -> (Vec<UpdateStats>, Vec<u8>, Vec<f32>) {
     .unwrap();
     let mut env = TwoStepReach::new(seed);
     let mut stats = Vec::new();
-    train(&mut agent, &mut env, 600, |e| {
-        if let pasac::TrainEvent::Update(s) = e {
-            stats.push(*s);
-        }
-        ControlFlow::Continue(())
-    });
+    train(
+        &mut agent,
+        &mut env,
+        600,
+        |_| None,
+        |_, e| {
+            if let pasac::TrainEvent::Update(s) = e {
+                stats.push(*s);
+            }
+            ControlFlow::<()>::Continue(())
+        },
+    )
+    .unwrap();
     let act = agent.act_deterministic(&[0.3, 0.0]);
     let mut out = act.continuous.clone();
     out.extend(act.weights);
@@ -74,12 +81,19 @@ fn host_and_device_optimiser_paths_agree() {
         )
         .unwrap();
         let mut last = None;
-        train(&mut agent, &mut TwoStepReach::new(11), 160, |e| {
-            if let pasac::TrainEvent::Update(s) = e {
-                last = Some(*s);
-            }
-            ControlFlow::Continue(())
-        });
+        train(
+            &mut agent,
+            &mut TwoStepReach::new(11),
+            160,
+            |_| None,
+            |_, e| {
+                if let pasac::TrainEvent::Update(s) = e {
+                    last = Some(*s);
+                }
+                ControlFlow::<()>::Continue(())
+            },
+        )
+        .unwrap();
         (last.unwrap(), agent.act_deterministic(&[0.5, 0.0]))
     };
     let (h, ha) = run(true);

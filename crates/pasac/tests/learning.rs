@@ -34,10 +34,15 @@ fn run(seed: u64) -> (f32, u64) {
     let mut env = TwoStepReach::new(seed);
     let mut best = f32::NEG_INFINITY;
     while agent.env_steps() < MAX_STEPS {
-        train(&mut agent, &mut env, EVAL_EVERY, |_| {
-            ControlFlow::Continue(())
-        });
-        let score = evaluate(&mut agent, &mut TwoStepReach::new(10_000), 200, 2);
+        train(
+            &mut agent,
+            &mut env,
+            EVAL_EVERY,
+            |_| None,
+            |_, _| ControlFlow::<()>::Continue(()),
+        )
+        .unwrap();
+        let score = evaluate(&mut agent, &mut TwoStepReach::new(10_000), 200, 2, |_| None).unwrap();
         best = best.max(score);
         if score >= THRESHOLD {
             return (score, agent.env_steps());
@@ -64,10 +69,12 @@ fn random_policy_is_far_from_the_optimum() {
     let (mut obs, mut next) = ([0.0; 2], [0.0; 2]);
     let mut total = 0.0;
     for _ in 0..250 {
-        pasac::Environment::reset(&mut env, &mut obs);
+        pasac::Environment::reset(&mut env, None, &mut obs).unwrap();
         for _ in 0..2 {
             let a = agent.act(&obs);
-            total += pasac::Environment::step(&mut env, &a, &mut next).reward;
+            total += pasac::Environment::step(&mut env, &a, &mut next)
+                .unwrap()
+                .reward;
             obs = next;
         }
     }
