@@ -7,7 +7,9 @@
 //!   slow leader that keeps 12.89 m/s, behind a placed leader that then drives at its own drawn
 //!   desired speed, or in traffic as the warm-up left it,
 //! - and, for the gap reading under which TLACC changes lanes at all, whether it holds 3 s after
-//!   a change (`mpc.min_change_interval_s`, 0 = Algorithm 2 literally),
+//!   a change (`mpc.min_change_interval_s`, 0 = Algorithm 2 literally) and the MPC's terminal
+//!   cost on the leader gap (`mpc.tlacc.mpc.terminal_lookahead_s`: 0 = eq. 22 as written, 1, 2
+//!   or 3 s),
 //!
 //! scored against the paper's MPC row of Table 3 (13.95 m/s, 25 lane changes in 100 episodes,
 //! no collision) and Figure 5's "smooth motion" (RMS jerk, the safe-speed cap clipping the
@@ -108,6 +110,7 @@ struct Row {
     gap_cost: &'static str,
     first_input: &'static str,
     min_change_interval_s: f64,
+    terminal_lookahead_s: f64,
     start: &'static str,
     density: f64,
     episodes: usize,
@@ -156,6 +159,7 @@ fn evaluate(
         gap_cost: labels.0,
         first_input: labels.1,
         min_change_interval_s: env.mpc.min_change_interval_s,
+        terminal_lookahead_s: env.mpc.tlacc.mpc.terminal_lookahead_s,
         start: labels.2,
         density,
         episodes: s.episodes,
@@ -182,27 +186,31 @@ fn run(args: &Args) -> Result<(), String> {
     let mut rows = Vec::new();
     let mut best: Option<(f64, EnvConfig, (&str, &str, &str))> = None;
     for gap in [GapCost::ShortfallOnly, GapCost::Capped, GapCost::Uncapped] {
-        let holds: &[f64] = if gap == GapCost::ShortfallOnly {
-            &[3.0, 0.0]
+        // The hold and the terminal cost only matter where TLACC changes lanes and follows
+        // without riding the cap, which only the shortfall reading does.
+        let (holds, lookaheads): (&[f64], &[f64]) = if gap == GapCost::ShortfallOnly {
+            (&[3.0, 0.0], &[0.0, 1.0, 2.0, 3.0])
         } else {
-            &[3.0]
+            (&[3.0], &[0.0])
         };
-        for (bound, &hold) in [FirstInputBound::SpeedCap, FirstInputBound::Free]
+        let combos = [FirstInputBound::SpeedCap, FirstInputBound::Free]
             .into_iter()
-            .flat_map(|b| holds.iter().map(move |h| (b, h)))
-        {
+            .flat_map(|b| holds.iter().map(move |&h| (b, h)))
+            .flat_map(|(b, h)| lookaheads.iter().map(move |&t| (b, h, t)));
+        for (bound, hold, lookahead) in combos {
             for start in Start::ALL {
                 let mut env = EnvConfig::with_density(TABLE3_DENSITY);
                 env.reward.gap_cost = gap;
                 env.mpc.first_input = bound;
                 env.mpc.min_change_interval_s = hold;
+                env.mpc.tlacc.mpc.terminal_lookahead_s = lookahead;
                 start.apply(&mut env);
                 env.validate().map_err(|e| e.to_string())?;
                 let labels = (gap_name(gap), bound_name(bound), start.name());
                 let row = evaluate(args, &env, labels)?;
                 eprintln!(
-                    "{:>15} {:>9} hold {hold} {:>21}: {:.2} m/s, {:>3} changes, {} collisions, \
-                     jerk rms {:.2}, pass {:.2}, cap {:.4}, score {:.2}",
+                    "{:>15} {:>9} hold {hold} terminal {lookahead} {:>21}: {:.2} m/s, {:>3} \
+                     changes, {} collisions, jerk rms {:.2}, pass {:.2}, cap {:.4}, score {:.2}",
                     labels.0,
                     labels.1,
                     labels.2,
@@ -224,8 +232,12 @@ fn run(args: &Args) -> Result<(), String> {
     let (_, best_env, labels) = best.ok_or("no setting ran")?;
     eprintln!(
         "closest to the paper's MPC at 0.11: gap_cost {}, first_input {}, min_change_interval_s \
-         {}, start {}",
-        labels.0, labels.1, best_env.mpc.min_change_interval_s, labels.2
+         {}, terminal_lookahead_s {}, start {}",
+        labels.0,
+        labels.1,
+        best_env.mpc.min_change_interval_s,
+        best_env.mpc.tlacc.mpc.terminal_lookahead_s,
+        labels.2
     );
     let best_row = rows
         .iter()

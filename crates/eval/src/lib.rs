@@ -6,7 +6,9 @@
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
 //! [`train`]ing, and the metrics, tables and figures of Tables 3-4 and Figures 3-6. By default the
 //! ego runs under the safety checks of SUMO's default modes for a vehicle driven over TraCI
-//! ([`env::EnvConfig::safety`]).
+//! ([`env::EnvConfig::safety`]). Every reading the paper leaves open is a field of
+//! [`env::EnvConfig`] (the reward's gap cost and scale, the start protocol, the MPC's bound on
+//! its first input, ...), with defaults calibrated on TLACC against the paper's MPC.
 //!
 //! ```
 //! use lanechange_eval::controllers::TlaccController;

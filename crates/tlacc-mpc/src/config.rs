@@ -270,6 +270,12 @@ pub struct MpcConfig {
     pub cost_form: CostForm,
     /// Whether a gap beyond `d_safe` costs (eq. 22 as written) or not.
     pub gap_cost: GapCost,
+    /// Terminal cost of the leader gap, s: the gap term (weight `w1`, `gap_cost`'s shape) over
+    /// a further `terminal_lookahead_s` seconds after the horizon with both vehicles at their
+    /// predicted final speeds, by the midpoint rule: `(T / ts) * w1 * f(d_p(N) + T/2 (v_p - v_ego(N)))`.
+    /// 0 (the default, eq. 22 as written) has no terminal cost: a five-step horizon then does
+    /// not see that closing in on a slower leader costs gap for longer than 0.5 s.
+    pub terminal_lookahead_s: f64,
     /// Exact problem reductions.
     pub formulation: Formulation,
     /// clarabel options.
@@ -289,6 +295,7 @@ impl Default for MpcConfig {
             a_max: 2.6,
             cost_form: CostForm::Absolute,
             gap_cost: GapCost::Symmetric,
+            terminal_lookahead_s: 0.0,
             formulation: Formulation::default(),
             solver: SolverOptions::default(),
         }
@@ -324,6 +331,12 @@ impl MpcConfig {
                 a_max: self.a_max,
             });
         }
+        non_negative("terminal_lookahead_s", self.terminal_lookahead_s)?;
+        if self.terminal_lookahead_s > 1e3 {
+            return Err(ConfigError::Unsupported(
+                "terminal_lookahead_s above 1000 s is not a lookahead",
+            ));
+        }
         if self.gap_cost == GapCost::ShortfallOnly && self.cost_form == CostForm::Quadratic {
             return Err(ConfigError::Unsupported(
                 "gap_cost = shortfall_only needs cost_form = absolute",
@@ -340,6 +353,13 @@ impl MpcConfig {
             (CostForm::Absolute, GapCost::ShortfallOnly) => w * (-e).max(0.0),
             (CostForm::Quadratic, _) => w * e * e,
         }
+    }
+
+    /// The terminal term's weight and its midpoint offset: `(w1 T / ts, T / 2)`, or `None`
+    /// without a terminal cost.
+    pub fn terminal_term(&self) -> Option<(f64, f64)> {
+        let t = self.terminal_lookahead_s;
+        (t > 0.0 && self.weights.w1 > 0.0).then(|| (self.weights.w1 * t / self.ts, 0.5 * t))
     }
 
     /// The follower-gap weight that applies in `lane`.

@@ -17,7 +17,8 @@ use crate::model::{Model, State};
 ///
 /// with squares instead of absolute values for [`CostForm::Quadratic`], `max(0, d_safe - d)` for
 /// the gaps under [`GapCost::ShortfallOnly`](crate::GapCost::ShortfallOnly), and
-/// `w2` replaced by [`MpcConfig::current_lane_w2`] in the current lane.
+/// `w2` replaced by [`MpcConfig::current_lane_w2`] in the current lane, plus the terminal term
+/// of [`MpcConfig::terminal_lookahead_s`].
 /// Inputs are used as given (not clamped to the bounds).
 pub fn plan_cost(
     config: &MpcConfig,
@@ -49,17 +50,24 @@ pub(crate) fn trajectory_cost(config: &MpcConfig, lane: LaneKind, xs: &[State]) 
         CostForm::Quadratic => weight * e * e,
     };
     let shortfall = |d: f64| config.rho * (config.d_min - d).max(0.0);
-    xs.iter()
-        .map(|x| {
-            let mut c = config.gap_term(w.w1, x.d_p)
-                + config.gap_term(w2, x.d_f)
-                + track(w.w3, x.v_ego - w.v_safe)
-                + track(w.w4, x.j)
-                + shortfall(x.d_p);
-            if lane == LaneKind::Target {
-                c += shortfall(x.d_f);
-            }
-            c
-        })
-        .sum()
+    let terminal = match (config.terminal_term(), xs.last()) {
+        (Some((weight, half)), Some(x)) => {
+            config.gap_term(weight, x.d_p + half * (x.v_p - x.v_ego))
+        }
+        _ => 0.0,
+    };
+    terminal
+        + xs.iter()
+            .map(|x| {
+                let mut c = config.gap_term(w.w1, x.d_p)
+                    + config.gap_term(w2, x.d_f)
+                    + track(w.w3, x.v_ego - w.v_safe)
+                    + track(w.w4, x.j)
+                    + shortfall(x.d_p);
+                if lane == LaneKind::Target {
+                    c += shortfall(x.d_f);
+                }
+                c
+            })
+            .sum::<f64>()
 }

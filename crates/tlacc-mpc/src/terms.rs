@@ -3,7 +3,7 @@
 
 use crate::condense::Condensed;
 use crate::config::{CostForm, GapCost, LaneKind, MpcConfig};
-use crate::model::{D_F, D_P, JERK, STATE_DIM, V_EGO};
+use crate::model::{D_F, D_P, JERK, STATE_DIM, V_EGO, V_P};
 
 /// A costed term `f(phi . x0 + g . u)`.
 #[derive(Debug, Clone)]
@@ -220,6 +220,41 @@ pub(crate) fn build_terms(
                     movable.push(term);
                 }
             }
+        }
+    }
+    if let Some((weight, half)) = config.terminal_term() {
+        let n = inputs.horizon;
+        let (dp, ve, vp) = (
+            cond.phi_row(n, D_P),
+            cond.phi_row(n, V_EGO),
+            cond.phi_row(n, V_P),
+        );
+        let phi = std::array::from_fn(|c| dp[c] + half * (vp[c] - ve[c]));
+        let (gd, ge, gp) = (
+            cond.gamma_row(n, D_P),
+            cond.gamma_row(n, V_EGO),
+            cond.gamma_row(n, V_P),
+        );
+        let g: Vec<f64> = (0..n).map(|i| gd[i] + half * (gp[i] - ge[i])).collect();
+        let shape = if quadratic {
+            Shape::Quad {
+                w: weight,
+                r: w.d_safe,
+            }
+        } else if config.gap_cost == GapCost::ShortfallOnly {
+            Shape::Pwl(shortfall_pieces(weight, w.d_safe, None))
+        } else {
+            Shape::Pwl(merged_pieces(weight, w.d_safe, None))
+        };
+        let term = Term {
+            phi,
+            g: inputs.reduce(g),
+            shape,
+        };
+        if form.drop_constant_terms && term.g.iter().all(|&v| v == 0.0) {
+            constant.push(term);
+        } else {
+            movable.push(term);
         }
     }
     (movable, constant)

@@ -13,6 +13,11 @@ fn shortfall() -> MpcConfig {
 /// The current-lane cost with the shortfall-only gap term, written out with its own simulation
 /// loop from the defaults (w1 0.5, w3 0.72, w4 0.5, d_safe 25, v_safe 13.89, d_min 5, rho 100).
 fn independent_cost(x0: [f64; 7], u: &[f64]) -> f64 {
+    independent_cost_w4(x0, u, 0.5)
+}
+
+/// [`independent_cost`] with jerk weight `w4`.
+fn independent_cost_w4(x0: [f64; 7], u: &[f64], w4: f64) -> f64 {
     let ts = 0.1;
     let [mut dp, _df, mut v, vp, _vf, mut a, _j] = x0;
     let mut cost = 0.0;
@@ -23,7 +28,7 @@ fn independent_cost(x0: [f64; 7], u: &[f64]) -> f64 {
         a = uk;
         cost += 0.5 * (25.0 - dp).max(0.0)
             + 0.72 * (v - 13.89).abs()
-            + 0.5 * jerk.abs()
+            + w4 * jerk.abs()
             + 100.0 * (5.0 - dp).max(0.0);
     }
     cost
@@ -112,4 +117,76 @@ fn first_input_bound_holds_and_is_softened_below_a_min() {
         mpc.solve_bounded(&x0, Some(f64::NAN)),
         Err(MpcError::NanInputBound)
     ));
+}
+
+/// The shortfall cost with jerk weight 0.05 plus the terminal term for lookahead `t`:
+/// `(t / 0.1) * 0.5 * max(0, 25 - (d_p(N) + t/2 (v_p - v(N))))`.
+fn independent_cost_terminal(x0: [f64; 7], u: &[f64], t: f64) -> f64 {
+    let ts = 0.1;
+    let [mut dp, _df, mut v, vp, _vf, mut a, _j] = x0;
+    for &uk in u {
+        dp += ts * (vp - v);
+        v += ts * a;
+        a = uk;
+    }
+    independent_cost_w4(x0, u, 0.05) + (t / ts) * 0.5 * (25.0 - (dp + 0.5 * t * (vp - v))).max(0.0)
+}
+
+#[test]
+fn terminal_cost_by_hand_and_optimum_not_beaten() {
+    // The jerk costed per step (w4 0.05 on m/s³), as the environment configures it.
+    let mut cfg = MpcConfig {
+        terminal_lookahead_s: 2.0,
+        ..shortfall()
+    };
+    cfg.weights.w4 = 0.05;
+    let mut mpc = LaneMpc::new(&cfg, LaneKind::Current).unwrap();
+    // 30 m behind a leader 1 m/s slower at v_safe: with u = 0, d_p(5) = 29.5 and the midpoint
+    // gap 29.5 - 1 = 28.5 m, no shortfall anywhere: J* = 0.
+    let far = [30.0, 40.0, 13.89, 12.89, 13.89, 0.0, 0.0];
+    assert!(mpc.solve(&State::from_array(far)).unwrap().cost.abs() < 1e-6);
+    // 26.5 m behind: the midpoint gap is 25.0 m with u = 0, right at d_safe; closer, the
+    // terminal term costs 10 per metre, so the MPC brakes rather than close in.
+    let near = [26.0, 40.0, 13.89, 12.89, 13.89, 0.0, 0.0];
+    let plan = mpc.solve(&State::from_array(near)).unwrap();
+    let j = independent_cost_terminal(near, &plan.u, 2.0);
+    assert!(
+        (j - plan.cost).abs() < 1e-9 * (1.0 + j),
+        "{j} vs {}",
+        plan.cost
+    );
+    assert!(plan.first() < 0.0, "it brakes: {:?}", plan.u);
+    let (lo, hi) = (-4.5, 2.6);
+    let mut rng = 0x9E3779B97F4A7C15u64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for scale in [1e-3, 1e-2, 0.1, 1.0] {
+        for _ in 0..200 {
+            let u: Vec<f64> = plan
+                .u
+                .iter()
+                .map(|u| (u + scale * next()).clamp(lo, hi))
+                .collect();
+            assert!(
+                independent_cost_terminal(near, &u, 2.0) >= j - 1e-7,
+                "{u:?}"
+            );
+        }
+    }
+    // Without the terminal term (eq. 22 as written) the same state costs less and does not brake
+    // as hard: the horizon alone sees only 0.5 s of the closing gap.
+    let mut plain = LaneMpc::new(
+        &MpcConfig {
+            terminal_lookahead_s: 0.0,
+            ..cfg
+        },
+        LaneKind::Current,
+    )
+    .unwrap();
+    let p = plain.solve(&State::from_array(near)).unwrap();
+    assert!(p.first() > plan.first(), "{:?} vs {:?}", p.u, plan.u);
 }
