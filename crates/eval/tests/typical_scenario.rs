@@ -56,7 +56,7 @@ fn free_adjacent_lane_tlacc_overtakes_at_d_safe_and_then_drives_the_limit() {
     // comes within the horizon's 0.5 m of d_safe and never farther below it.
     let decided_at = run.steps[i - 1].1;
     assert!(
-        decided_at >= 24.5 && decided_at <= 25.5,
+        (24.5..=25.5).contains(&decided_at),
         "decided at a gap of {decided_at} m"
     );
     // Not one step with the gap below 24.5 m before the change.
