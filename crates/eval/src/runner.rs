@@ -12,7 +12,12 @@ use crate::record::{EpisodeResult, StepRecord};
 /// live in a range training never uses (training seeds are below 2^40).
 pub fn episode_seed(base_seed: u64, density: f64, index: usize) -> u64 {
     let d = (density * 1000.0).round() as u64;
-    (1u64 << 40) + base_seed.wrapping_mul(1_000_000_007) + d * 1_000_000 + index as u64
+    // Wrapping: any `--seed` is valid (a large one must not overflow), and for the seeds in use
+    // nothing wraps, so they are unchanged.
+    (1u64 << 40)
+        .wrapping_add(base_seed.wrapping_mul(1_000_000_007))
+        .wrapping_add(d.wrapping_mul(1_000_000))
+        .wrapping_add(index as u64)
 }
 
 /// Runs one episode of `ctrl` from `seed` to its end (collision, road end or time limit).
@@ -145,4 +150,20 @@ where
         out.extend(p?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regression_episode_seed_does_not_overflow_for_a_large_seed() {
+        // By hand: 2^40 + 2024 * 1_000_000_007 + 110 * 1_000_000 + 0.
+        assert_eq!(
+            episode_seed(2024, 0.11, 0),
+            (1u64 << 40) + 2024 * 1_000_000_007 + 110_000_000
+        );
+        let a = episode_seed(u64::MAX, 0.11, 7);
+        assert_ne!(a, episode_seed(u64::MAX, 0.11, 8));
+    }
 }

@@ -13,10 +13,29 @@
 //! spread above was measured without them. With them, six sets of 20 seeds (`compare
 //! --controllers tlacc --densities 0.11 --episodes 20 --seed S`, S = 2024, 1..5) gave
 //! 12.96-13.04 m/s and 0-2 changes, so the same tolerances hold.
+//!
+//! Those spreads were measured under the readings of sessions 1-3 (every episode from the typical
+//! start, gaps capped, the MPC not told about the cap: `configs/eval/capped-gaps.toml`), so the
+//! test runs under them; the calibrated default starts the ego in traffic, where neither the
+//! pinned speed nor the rarity of lane changes holds.
 #![cfg(feature = "sumo")]
 
 use lanechange_eval::controllers;
-use lanechange_eval::env::{BackendKind, EnvConfig};
+use lanechange_eval::env::{BackendKind, EnvConfig, FirstInputBound};
+use lanechange_eval::reward::GapCost;
+use traffic_sim::{LeaderDesiredSpeed, StartProtocol};
+
+/// The readings of `configs/eval/capped-gaps.toml` on `env`.
+fn capped_gaps(mut env: EnvConfig) -> EnvConfig {
+    env.reward.gap_cost = GapCost::Capped;
+    env.reward.scale_per_s = 0.04;
+    env.reward.skip_change_penalty_at_acc_spacing = true;
+    env.scenario.start = StartProtocol::Typical;
+    env.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
+    env.mpc.first_input = FirstInputBound::Free;
+    env.mpc.min_change_interval_s = 0.0;
+    env
+}
 use lanechange_eval::runner::{episode_seed, run_episodes};
 use traffic_sim::SafetyChecks;
 
@@ -31,7 +50,7 @@ fn same_statistics(safety: SafetyChecks) {
     let seeds: Vec<u64> = (0..20).map(|i| episode_seed(2024, 0.11, i)).collect();
     let mut stats = Vec::new();
     for backend in [BackendKind::Embedded, BackendKind::Sumo] {
-        let mut cfg = EnvConfig::with_density(0.11);
+        let mut cfg = capped_gaps(EnvConfig::with_density(0.11));
         cfg.backend = backend;
         cfg.safety = safety;
         let make = || controllers::build("tlacc", &cfg, None);

@@ -2,8 +2,9 @@
 //!
 //! A reusable learner for parameterised (hybrid discrete-continuous) action spaces: `K`
 //! discrete actions whose continuous parameters are shared by all of them and/or owned by each
-//! one, every continuous dimension with its own bounds. It is the PASAC of Yuan et al. (*Applied
-//! Sciences*, "Autonomous lane change: PASAC vs. MPC"), section 2 and Algorithm 1:
+//! one, every continuous dimension with its own bounds. It is the PASAC of Lin, Liu and Zheng (2024,
+//! *Machines*, "Discretionary Lane-Change Decision and Control via Parameterized Soft
+//! Actor-Critic for Hybrid Action Space"), section 2 and Algorithm 1:
 //!
 //! - SAC-v1: a state-value network V with a Polyak-averaged target, twin soft Q networks
 //!   (their minimum in the V target and in the actor loss), and a tanh-squashed Gaussian actor.

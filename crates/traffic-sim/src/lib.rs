@@ -46,6 +46,22 @@
 //! assert!(ep.elapsed() > 10.0);
 //! # Ok::<(), traffic_sim::SimError>(())
 //! ```
+//!
+//! The README's example, run as a test here:
+//!
+//! ```
+//! use traffic_sim::{EgoEpisode, EpisodeStatus, ScenarioConfig, SimConfig};
+//!
+//! let mut ep = EgoEpisode::new(SimConfig::default(), ScenarioConfig::default(), 7)?;
+//! let lead = ep.neighbours()?.own.leader;
+//! assert!((lead.gap - 30.0).abs() < 1e-9 && lead.speed == 12.89);
+//! let mut status = ep.step(0.0, None)?;
+//! while !status.is_over() {
+//!     status = ep.step(0.0, None)?;
+//! }
+//! assert!(matches!(status, EpisodeStatus::Collision(_)) && ep.elapsed() <= 30.1 + 1e-9);
+//! # Ok::<(), traffic_sim::SimError>(())
+//! ```
 
 pub mod backend;
 pub mod car_following;
