@@ -99,6 +99,11 @@ fn warn_if_trained_otherwise(checkpoint: &Path, env: &EnvConfig) {
         return;
     };
     match serde_json::from_str::<TrainConfig>(&text) {
+        Ok(cfg) if cfg.env != *env && cfg.env.safety == env.safety => eprintln!(
+            "note: {} was trained under another environment than it is evaluated in (its \
+             train_config.json)",
+            checkpoint.display()
+        ),
         Ok(cfg) if cfg.env.safety != env.safety => eprintln!(
             "warning: {} was trained with safety checks {:?} but is evaluated with {:?} \
              (--safety-checks)",
@@ -309,7 +314,14 @@ fn run(args: &Args) -> Result<(), String> {
         eval_seeds: (0..args.episodes)
             .map(|i| episode_seed(args.seed, args.densities[0], i))
             .collect(),
-        training_seeds: (1..=checkpoints.len() as u64).collect(),
+        // The seed each checkpoint was trained with, from its `train_config.json`.
+        training_seeds: checkpoints
+            .iter()
+            .filter_map(|c| {
+                let text = std::fs::read_to_string(c.parent()?.join("train_config.json")).ok()?;
+                Some(serde_json::from_str::<TrainConfig>(&text).ok()?.seed)
+            })
+            .collect(),
         episodes: args.episodes,
         densities: args.densities.clone(),
         controllers: names.clone(),

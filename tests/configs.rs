@@ -106,3 +106,35 @@ fn a_typo_at_any_level_is_an_error() {
         assert!(err.contains("unknown field"), "{bad}: {err}");
     }
 }
+
+fn recorded(dir: &str) -> TrainConfig {
+    let path = format!(
+        "{}/checkpoints/{dir}/train_config.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+#[test]
+fn committed_checkpoints_record_the_reading_they_were_trained_under() {
+    for s in 1..=3 {
+        let cfg = recorded(&format!("seed{s}"));
+        assert_eq!(cfg.env, EnvConfig::default(), "seed{s}");
+        assert_eq!(cfg.seed, s);
+        assert!(cfg.bootstrap_at_road_end);
+        assert_eq!(
+            recorded(&format!("capped-gaps/seed{s}")).env,
+            capped_gaps_env()
+        );
+        let mut unchecked = capped_gaps_env();
+        unchecked.safety = SafetyChecks::default();
+        assert_eq!(
+            recorded(&format!("no-safety-checks/seed{s}")).env,
+            unchecked
+        );
+    }
+    for s in 4..=6 {
+        let cfg = recorded(&format!("replication/seed{s}"));
+        assert_eq!((cfg.env, cfg.seed), (capped_gaps_env(), s));
+    }
+}
