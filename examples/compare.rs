@@ -4,12 +4,14 @@
 //! ```text
 //! cargo run --release --example compare
 //! cargo run --release --example compare -- --controllers tlacc,acc --densities 0.11 --episodes 20
-//! cargo run --release --example compare -- --safety-checks off --checkpoint checkpoints/no-safety-checks/seed1/final.pasac
+//! cargo run --release --example compare -- --config configs/eval/typical-start.toml --controllers tlacc --densities 0.11
+//! cargo run --release --example compare -- --config configs/eval/capped-gaps.toml --safety-checks off --checkpoint checkpoints/no-safety-checks/seed1/final.pasac
 //! ```
 //!
 //! Writes into `--out` (default `results/`): `table3.csv`, `table4.csv`, `results.json` (schema in
 //! `lanechange_eval::report`), `fig3_training.png`, `fig4_speed.png`, `fig5_accel_jerk.png`,
-//! `fig6_gap_lateral.png`. PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
+//! `fig6_gap_lateral.png`, and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
+//! first checkpoint, MPC is TLACC) and `training_curves.csv` (Fig. 3). PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
 //! `cargo run --release --example train`); `--train` trains them first.
 
 use std::path::{Path, PathBuf};
@@ -45,7 +47,7 @@ struct Args {
     /// Output directory.
     #[arg(long, default_value = "results")]
     out: PathBuf,
-    /// TOML file with `EnvConfig` fields (road, traffic, reward, ...).
+    /// TOML file with `EnvConfig` fields (road, traffic, reward, scenario, `[mpc]`, ...).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Base seed of the evaluation episodes.

@@ -7,7 +7,8 @@
 //! ```
 //!
 //! Columns: time, lane, position, speed, acceleration, jerk, the observation's gaps and speeds
-//! (eq. 11), the safe-speed cap, whether it changed the command, the action, and the reward.
+//! (eq. 11), the safe-speed cap, whether it changed the command, the action, the reward and its
+//! terms (lane change, speed, gaps, jerk, collision; they sum to the reward).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,7 +52,7 @@ fn run(args: &Args) -> Result<(), String> {
     let mut obs = env.reset(args.seed).map_err(|e| e.to_string())?;
     ctrl.reset();
     println!(
-        "t,lane,x,speed,accel,jerk,d_p,v_p,d_f,d_tp,v_tp,d_tf,v_tf,cap,cap_intervened,cmd_accel,cmd_change,lane_changed,reward"
+        "t,lane,x,speed,accel,jerk,d_p,v_p,d_f,d_tp,v_tp,d_tf,v_tf,cap,cap_intervened,cmd_accel,cmd_change,lane_changed,reward,r_lane_change,r_speed,r_gap,r_jerk,r_collision"
     );
     loop {
         let a = ctrl.act(&obs).map_err(|e| e.to_string())?;
@@ -59,8 +60,11 @@ fn run(args: &Args) -> Result<(), String> {
         let s = env.step(a).map_err(|e| e.to_string())?;
         let ego = env.episode().ego().map_err(|e| e.to_string())?;
         let o = &s.obs;
+        let w = &cfg.reward.weights;
+        let r_speed = -cfg.reward.scale(cfg.sim.dt) * w.w3 * (o.v_ego - w.v_safe).abs();
+        let t = &s.info.terms;
         println!(
-            "{:.1},{},{:.2},{:.3},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{:.3},{},{},{:.5}",
+            "{:.1},{},{:.2},{:.3},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{},{},{:.3},{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5}",
             s.info.time,
             ego.lane,
             ego.pos,
@@ -79,7 +83,12 @@ fn run(args: &Args) -> Result<(), String> {
             a.accel,
             u8::from(a.change_lane),
             u8::from(s.info.lane_changed),
-            s.reward
+            s.reward,
+            t.lane_change,
+            r_speed,
+            t.tracking - r_speed,
+            t.jerk,
+            t.collision
         );
         obs = s.obs;
         if s.terminated || s.truncated {

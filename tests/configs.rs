@@ -138,3 +138,20 @@ fn committed_checkpoints_record_the_reading_they_were_trained_under() {
         assert_eq!((cfg.env, cfg.seed), (capped_gaps_env(), s));
     }
 }
+
+#[test]
+fn regression_a_partial_scenario_table_keeps_the_environments_start() {
+    // `ScenarioConfig::default()` is the typical start; the environment's default starts in
+    // traffic. A table that changes another field must not switch the protocol silently.
+    let env: EnvConfig = toml::from_str("[scenario]\nclearance = 20.0").unwrap();
+    assert_eq!(env.scenario.start, StartProtocol::Traffic);
+    assert_eq!(env.scenario.clearance, 20.0);
+    let env: EnvConfig = toml::from_str("[scenario.leader]\ngap = 40.0").unwrap();
+    assert_eq!(env.scenario.start, StartProtocol::Traffic);
+    assert_eq!(env.scenario.leader.gap, 40.0);
+    assert_eq!(env.scenario.leader.speed, 12.89);
+    let train: TrainConfig = toml::from_str("[env.scenario]\ntime_limit = 60.0").unwrap();
+    assert_eq!(train.env.scenario.start, StartProtocol::Traffic);
+    // Unknown fields are still refused inside the table.
+    assert!(toml::from_str::<EnvConfig>("[scenario]\nstrat = 1").is_err());
+}

@@ -30,7 +30,10 @@ pub struct EnvConfig {
     /// Warm-up, how the ego is placed, time limit. Default: the ego starts in traffic as the
     /// warm-up left it ([`StartProtocol::Traffic`]); the paper names its typical start (a leader
     /// at 12.89 m/s) for the illustrated episode, which `configs/eval/typical-start.toml`
-    /// selects. RESULTS.md, "Calibration", has the evidence.
+    /// selects. RESULTS.md, "Calibration", has the evidence. A `[scenario]` table fills what it
+    /// leaves out from this default, not from `ScenarioConfig::default()` (the simulator crate's
+    /// typical start).
+    #[serde(deserialize_with = "scenario_over_env_default")]
     pub scenario: ScenarioConfig,
     /// Reward weights and scale.
     pub reward: RewardConfig,
@@ -47,6 +50,33 @@ pub struct EnvConfig {
     /// The MPC controllers (TLACC, ACC, rule-based) run on this environment: their cost is the
     /// reward's ([`RewardConfig::tlacc_config`]), so they are configured beside it.
     pub mpc: MpcSettings,
+}
+
+/// Deserialises a scenario table over [`EnvConfig::default`]'s scenario, field by field (nested
+/// tables too), so that leaving `start` out keeps the environment's default protocol.
+fn scenario_over_env_default<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<ScenarioConfig, D::Error> {
+    use serde::de::Error;
+    fn overlay(base: &mut serde_json::Value, patch: serde_json::Value) {
+        match (base, patch) {
+            (serde_json::Value::Object(b), serde_json::Value::Object(p)) => {
+                for (k, v) in p {
+                    match b.get_mut(&k) {
+                        Some(slot) => overlay(slot, v),
+                        None => {
+                            b.insert(k, v);
+                        }
+                    }
+                }
+            }
+            (slot, v) => *slot = v,
+        }
+    }
+    let patch = serde_json::Value::deserialize(d)?;
+    let mut base = serde_json::to_value(EnvConfig::default().scenario).map_err(D::Error::custom)?;
+    overlay(&mut base, patch);
+    serde_json::from_value(base).map_err(D::Error::custom)
 }
 
 /// How the MPC controllers are set up, beyond what the reward fixes (weights, scale, gap reading).

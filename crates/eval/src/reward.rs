@@ -78,8 +78,10 @@ pub struct RewardConfig {
     /// How gaps to neighbours are costed.
     pub gap_cost: GapCost,
     /// With [`GapCost::Capped`]: gaps beyond `d_safe + gap_cap` cost as much as `d_safe +
-    /// gap_cap`, m. The other readings also feed the MPC gaps capped here (a gap that far above
-    /// `d_safe` cannot reach it within the horizon, so this is exact for them).
+    /// gap_cap`, m. `ShortfallOnly` also feeds the MPC gaps capped here: a gap that far above
+    /// `d_safe` cannot reach it within the horizon, so this is exact without a terminal cost;
+    /// with one (`terminal_lookahead_s` T) it stays exact while `gap_cap` exceeds what the ego
+    /// can close in the horizon plus T/2 seconds at its closing speed.
     pub gap_cap: f64,
     /// Factor on `|jerk|` before `w4`, s; `None` (the default): `dt`, which measures jerk as the
     /// change of acceleration per step. See the module docs for why raw m/s³ do not work.

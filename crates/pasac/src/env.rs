@@ -23,7 +23,8 @@ pub struct StepOutcome {
 ///
 /// Seeding follows Gymnasium: `reset(Some(seed), ..)` starts the episode that seed names,
 /// `reset(None, ..)` continues the environment's own random stream. Both calls can fail with
-/// the environment's own error type, which [`train`] and [`evaluate`] hand back unchanged.
+/// the environment's own error type, which [`train`] and
+/// [`evaluate`] hand back in [`TrainError::Env`] with the step it happened at.
 pub trait Environment {
     /// What a reset or a step can fail with.
     type Error: std::error::Error + 'static;

@@ -145,8 +145,8 @@ fn terminal_cost_by_hand_and_optimum_not_beaten() {
     // gap 29.5 - 1 = 28.5 m, no shortfall anywhere: J* = 0.
     let far = [30.0, 40.0, 13.89, 12.89, 13.89, 0.0, 0.0];
     assert!(mpc.solve(&State::from_array(far)).unwrap().cost.abs() < 1e-6);
-    // 26.5 m behind: the midpoint gap is 25.0 m with u = 0, right at d_safe; closer, the
-    // terminal term costs 10 per metre, so the MPC brakes rather than close in.
+    // 26 m behind: with u = 0, d_p(5) = 25.5 and the midpoint gap 24.5 m, 0.5 m short;
+    // the terminal term costs 10 per metre of it, so the MPC brakes rather than close in.
     let near = [26.0, 40.0, 13.89, 12.89, 13.89, 0.0, 0.0];
     let plan = mpc.solve(&State::from_array(near)).unwrap();
     let j = independent_cost_terminal(near, &plan.u, 2.0);

@@ -333,7 +333,10 @@ impl<B: Backend> EgoEpisode<B> {
     /// The speed the safe-speed check ([`crate::SafetyChecks::safe_speed`]) caps the ego's next
     /// speed at, given the state after the last step: the car-following model's safe speed behind
     /// the ego's current leader (`None` when the check is off or no leader is sensed). A command
-    /// whose next speed `v + a dt` stays at or below it is carried out unchanged.
+    /// whose next speed `v + a dt` stays at or below it is carried out unchanged. Computed with this
+    /// crate's car-following model from the sensed leader, which is what the embedded simulator
+    /// applies; on real SUMO it is the same formula (Krauss `vsafe`, matched to SUMO within 1e-6
+    /// by the reference tests), not a value read back from SUMO.
     pub fn speed_cap(&self) -> Option<f64> {
         let cfg = self.sim.config();
         let leader = self.neighbours.own.leader;
