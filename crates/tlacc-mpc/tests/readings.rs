@@ -34,6 +34,28 @@ fn independent_cost_w4(x0: [f64; 7], u: &[f64], w4: f64) -> f64 {
     cost
 }
 
+/// 800 random feasible perturbations of `plan` (xorshift, fixed seed; four scales from 1e-3 to
+/// 1 m/s²) none of which `cost` rates below the plan's `j`: the LP's plan is a minimum.
+fn no_perturbation_is_cheaper(plan: &[f64], j: f64, cost: impl Fn(&[f64]) -> f64) {
+    let (lo, hi) = (-4.5, 2.6);
+    let mut rng = 0x2545F4914F6CDD1Du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for scale in [1e-3, 1e-2, 0.1, 1.0] {
+        for _ in 0..200 {
+            let u: Vec<f64> = plan
+                .iter()
+                .map(|u| (u + scale * next()).clamp(lo, hi))
+                .collect();
+            assert!(cost(&u) >= j - 1e-7, "{u:?}");
+        }
+    }
+}
+
 #[test]
 fn a_far_leader_costs_nothing_with_shortfall_only() {
     // 40 m behind a leader at the ego's own speed, at v_safe: no gap below 25 m, no speed error,
@@ -62,24 +84,7 @@ fn shortfall_optimum_is_not_beaten_by_any_perturbation() {
         "{j} vs {}",
         plan.cost
     );
-    let (lo, hi) = (-4.5, 2.6);
-    let mut rng = 0x2545F4914F6CDD1Du64;
-    let mut next = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    for scale in [1e-3, 1e-2, 0.1, 1.0] {
-        for _ in 0..200 {
-            let u: Vec<f64> = plan
-                .u
-                .iter()
-                .map(|u| (u + scale * next()).clamp(lo, hi))
-                .collect();
-            assert!(independent_cost(x, &u) >= j - 1e-7, "{u:?}");
-        }
-    }
+    no_perturbation_is_cheaper(&plan.u, j, |u| independent_cost(x, u));
 }
 
 #[test]
@@ -156,27 +161,7 @@ fn terminal_cost_by_hand_and_optimum_not_beaten() {
         plan.cost
     );
     assert!(plan.first() < 0.0, "it brakes: {:?}", plan.u);
-    let (lo, hi) = (-4.5, 2.6);
-    let mut rng = 0x9E3779B97F4A7C15u64;
-    let mut next = || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    for scale in [1e-3, 1e-2, 0.1, 1.0] {
-        for _ in 0..200 {
-            let u: Vec<f64> = plan
-                .u
-                .iter()
-                .map(|u| (u + scale * next()).clamp(lo, hi))
-                .collect();
-            assert!(
-                independent_cost_terminal(near, &u, 2.0) >= j - 1e-7,
-                "{u:?}"
-            );
-        }
-    }
+    no_perturbation_is_cheaper(&plan.u, j, |u| independent_cost_terminal(near, u, 2.0));
     // Without the terminal term (eq. 22 as written) the same state costs less and does not brake
     // as hard: the horizon alone sees only 0.5 s of the closing gap.
     let mut plain = LaneMpc::new(
