@@ -10,7 +10,8 @@
 //!
 //! Writes into `--out` (default `results/`): `table3.csv`, `table4.csv`, `results.json` (schema in
 //! `lanechange_eval::report`), `fig3_training.png`, `fig4_speed.png`, `fig5_accel_jerk.png`,
-//! `fig6_gap_lateral.png`, and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
+//! `fig6_gap_lateral.png`, `timings.json` (this run's decision times, kept out of
+//! `results.json` so that a rerun leaves it unchanged), and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
 //! first checkpoint, MPC is TLACC) and `training_curves.csv` (Fig. 3). PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
 //! `cargo run --release --example train`); `--train` trains them first.
 
@@ -341,10 +342,16 @@ fn run(args: &Args) -> Result<(), String> {
             .collect(),
         env: Some(base),
     };
-    let mut results = ResultsFile::new(settings, &all, aggregates);
+        let mut results = ResultsFile::new(settings, &all, aggregates);
     results.collision_rates = collision_rates;
+    // Timings differ from run to run: they go to `timings.json` (not committed), so that
+    // rerunning a committed command leaves `results.json` as it was.
+    let timings = results.take_timings();
     report::write_results_json(&args.out.join("results.json"), &results)
         .map_err(|e| e.to_string())?;
+    let timings_path = args.out.join("timings.json");
+    let json = serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?;
+    std::fs::write(&timings_path, json).map_err(|e| format!("{}: {e}", timings_path.display()))?;
     figures(args, &base, &checkpoints, &summaries)?;
     eprintln!(
         "wrote tables, results.json and figures to {}",

@@ -1019,6 +1019,31 @@ impl ResultsFile {
     }
 }
 
+impl ResultsFile {
+    /// Takes the wall-clock timings out of the file (the compute-time rows and every summary's
+    /// decision times) and returns them: everything left depends only on the seeds and the
+    /// configuration, so rerunning the same command rewrites the same file.
+    pub fn take_timings(&mut self) -> Timings {
+        Timings {
+            compute_time: std::mem::take(&mut self.compute_time),
+            decision_time: self
+                .summaries
+                .iter_mut()
+                .map(|s| (s.controller.clone(), s.density, s.decision_time.take()))
+                .collect(),
+        }
+    }
+}
+
+/// The run-dependent part of a [`ResultsFile`], written beside it as `timings.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    /// Per-decision compute time per controller.
+    pub compute_time: Vec<ComputeRow>,
+    /// `(controller, density, decision times)` per summary.
+    pub decision_time: Vec<(String, f64, Option<DecisionTimeStats>)>,
+}
+
 /// Write `results` as pretty-printed JSON to `path`.
 pub fn write_results_json(path: &Path, results: &ResultsFile) -> Result<(), ReportError> {
     let io_err = |source| ReportError::Io {
@@ -1365,6 +1390,21 @@ mod tests {
             }
             _ => a == b,
         }
+    }
+
+        #[test]
+    fn take_timings_leaves_only_what_the_seeds_decide() {
+        let res = results();
+        let mut file = ResultsFile::new(Settings::default(), &res, Vec::new());
+        assert!(!file.compute_time.is_empty());
+        assert!(file.summaries.iter().any(|s| s.decision_time.is_some()));
+        let t = file.take_timings();
+        assert!(file.compute_time.is_empty());
+        assert!(file.summaries.iter().all(|s| s.decision_time.is_none()));
+        assert_eq!(t.decision_time.len(), file.summaries.len());
+        assert!(!t.compute_time.is_empty());
+        // The decision counts (not times) stay in the episode rows.
+        assert_eq!(file.episodes[0].decisions, 2);
     }
 
     #[test]
