@@ -342,7 +342,7 @@ fn run(args: &Args) -> Result<(), String> {
             .collect(),
         env: Some(base),
     };
-        let mut results = ResultsFile::new(settings, &all, aggregates);
+    let mut results = ResultsFile::new(settings, &all, aggregates);
     results.collision_rates = collision_rates;
     // Timings differ from run to run: they go to `timings.json` (not committed), so that
     // rerunning a committed command leaves `results.json` as it was.

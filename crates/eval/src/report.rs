@@ -1392,7 +1392,7 @@ mod tests {
         }
     }
 
-        #[test]
+    #[test]
     fn take_timings_leaves_only_what_the_seeds_decide() {
         let res = results();
         let mut file = ResultsFile::new(Settings::default(), &res, Vec::new());
