@@ -1,0 +1,236 @@
+//! The rows of the tables, computed from the summaries and episodes: ours beside the
+//! paper's, compute times, long-run collision rates.
+
+use super::*;
+
+// ---------------------------------------------------------------------------------------------
+// Table rows
+// ---------------------------------------------------------------------------------------------
+
+/// Where a table row's numbers come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RowSource {
+    /// Measured by this crate.
+    Ours,
+    /// Copied from the paper.
+    Paper,
+}
+
+/// One row of Table 3 or 4; also the CSV record of `table3.csv` / `table4.csv`, whose columns
+/// are these fields in this order (empty where `None`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TableRow {
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Controller name (`pasac`, `tlacc`, ...).
+    pub controller: String,
+    /// `ours` or `paper`.
+    pub source: RowSource,
+    /// Test episodes (empty for paper rows: the paper used 100).
+    pub episodes: Option<usize>,
+    /// Episodes ending in a collision (empty for paper rows).
+    pub collisions: Option<usize>,
+    /// Collision rate, percent.
+    pub collision_pct: f64,
+    /// Upper end of the Wilson 95% interval of the collision rate, percent.
+    pub collision_pct_upper95: Option<f64>,
+    /// Mean over episodes of the average speed, m/s.
+    pub avg_speed: f64,
+    /// Half-width of its 95% CI, m/s.
+    pub avg_speed_ci95: Option<f64>,
+    /// Lane changes summed over the episodes.
+    pub lane_changes_total: usize,
+    /// Mean lane changes per episode.
+    pub lane_changes_mean: Option<f64>,
+    /// Mean episode reward (cost).
+    pub reward: f64,
+    /// Half-width of its 95% CI.
+    pub reward_ci95: Option<f64>,
+    /// Reward difference against the MPC baseline at the same density, percent
+    /// ([`reward_difference_pct`]); empty when there is no baseline row.
+    pub reward_diff_pct: Option<f64>,
+    /// Mean steps per episode.
+    pub mean_steps: Option<f64>,
+}
+
+/// Options of the comparison tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableOptions {
+    /// Controller the reward difference is measured against (default [`MPC_CONTROLLER`]).
+    pub baseline: String,
+    /// Add the paper's row after each of ours where the paper has one (default `true`).
+    pub with_paper: bool,
+}
+
+impl Default for TableOptions {
+    fn default() -> Self {
+        Self {
+            baseline: MPC_CONTROLLER.to_string(),
+            with_paper: true,
+        }
+    }
+}
+
+pub(super) fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+pub(super) fn our_row(s: &Summary, baseline: Option<&Summary>) -> TableRow {
+    TableRow {
+        density: s.density,
+        controller: s.controller.clone(),
+        source: RowSource::Ours,
+        episodes: Some(s.episodes),
+        collisions: Some(s.collisions),
+        collision_pct: s.collision_pct(),
+        collision_pct_upper95: Some(100.0 * s.collision_rate_ci.1),
+        avg_speed: s.avg_speed.mean,
+        avg_speed_ci95: s.avg_speed.half_width,
+        lane_changes_total: s.lane_changes_total,
+        lane_changes_mean: Some(s.lane_changes_mean),
+        reward: s.reward.mean,
+        reward_ci95: s.reward.half_width,
+        reward_diff_pct: baseline
+            .and_then(|b| finite(reward_difference_pct(s.reward.mean, b.reward.mean))),
+        mean_steps: Some(s.mean_steps),
+    }
+}
+
+impl From<&PaperRow> for TableRow {
+    fn from(p: &PaperRow) -> Self {
+        TableRow {
+            density: p.density,
+            controller: p.controller.to_string(),
+            source: RowSource::Paper,
+            episodes: None,
+            collisions: None,
+            collision_pct: p.collision_pct,
+            collision_pct_upper95: None,
+            avg_speed: p.avg_speed,
+            avg_speed_ci95: None,
+            lane_changes_total: p.lane_changes,
+            lane_changes_mean: None,
+            reward: p.reward,
+            reward_ci95: None,
+            reward_diff_pct: Some(p.reward_diff_pct),
+            mean_steps: None,
+        }
+    }
+}
+
+/// The rows of a comparison table: for each density in `densities` (in that order) that has at
+/// least one summary, our summaries at it (PASAC, MPC, ACC, rule-based, then others in order of
+/// appearance), each followed by the paper's row when `opts.with_paper` and the paper has one.
+pub fn table_rows(summaries: &[Summary], densities: &[f64], opts: &TableOptions) -> Vec<TableRow> {
+    let mut rows = Vec::new();
+    for &d in densities {
+        let mut here: Vec<&Summary> = summaries
+            .iter()
+            .filter(|s| same_density(s.density, d))
+            .collect();
+        here.sort_by_key(|s| controller_rank(&s.controller));
+        let baseline = find_summary(summaries, &opts.baseline, d);
+        for s in here {
+            rows.push(our_row(s, baseline));
+            if opts.with_paper
+                && let Some(p) = paper_row(&s.controller, d)
+            {
+                rows.push(p.into());
+            }
+        }
+    }
+    rows
+}
+
+// ---------------------------------------------------------------------------------------------
+// Compute time
+// ---------------------------------------------------------------------------------------------
+
+/// Per-decision compute time of one controller over all its episodes (every density).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ComputeRow {
+    /// Controller name.
+    pub controller: String,
+    /// Statistics of its decision times.
+    pub stats: DecisionTimeStats,
+}
+
+/// One [`ComputeRow`] per controller that recorded decision times, pooled over densities,
+/// ordered PASAC, MPC, ACC, rule-based, then others in order of appearance.
+pub fn compute_rows(results: &[EpisodeResult]) -> Vec<ComputeRow> {
+    let mut names: Vec<&str> = Vec::new();
+    for r in results {
+        if !names.contains(&r.controller.as_str()) {
+            names.push(&r.controller);
+        }
+    }
+    names.sort_by_key(|n| controller_rank(n));
+    names
+        .into_iter()
+        .filter_map(|name| {
+            DecisionTimeStats::from_episodes(results.iter().filter(|r| r.controller == name)).map(
+                |stats| ComputeRow {
+                    controller: name.to_string(),
+                    stats,
+                },
+            )
+        })
+        .collect()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Long-run collision rate
+// ---------------------------------------------------------------------------------------------
+
+/// The collision rate of one controller at one density over many episodes (PASAC pooled over its
+/// training seeds), with the Wilson 95% interval: a rate such as the paper's 0.2% needs hundreds
+/// of episodes to mean anything.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionRow {
+    /// Controller name.
+    pub controller: String,
+    /// Traffic flow, veh/s.
+    pub density: f64,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes that ended in a collision.
+    pub collisions: usize,
+    /// `collisions / episodes`, %.
+    pub rate_pct: f64,
+    /// Wilson 95% interval, lower end, %.
+    pub ci_low_pct: f64,
+    /// Wilson 95% interval, upper end, %.
+    pub ci_high_pct: f64,
+}
+
+/// One [`CollisionRow`] per (controller, density) in `results`, in order of appearance.
+pub fn collision_rows(results: &[EpisodeResult]) -> Vec<CollisionRow> {
+    let mut rows: Vec<CollisionRow> = Vec::new();
+    for r in results {
+        let at = rows
+            .iter()
+            .position(|c| c.controller == r.controller && same_density(c.density, r.density));
+        let at = at.unwrap_or_else(|| {
+            rows.push(CollisionRow {
+                controller: r.controller.clone(),
+                density: r.density,
+                episodes: 0,
+                collisions: 0,
+                rate_pct: 0.0,
+                ci_low_pct: 0.0,
+                ci_high_pct: 0.0,
+            });
+            rows.len() - 1
+        });
+        rows[at].episodes += 1;
+        rows[at].collisions += usize::from(r.collided);
+    }
+    for row in &mut rows {
+        let (lo, hi) = wilson_interval(row.collisions, row.episodes);
+        row.rate_pct = 100.0 * row.collisions as f64 / row.episodes as f64;
+        row.ci_low_pct = 100.0 * lo;
+        row.ci_high_pct = 100.0 * hi;
+    }
+    rows
+}
