@@ -94,28 +94,30 @@ fn default_checkpoints() -> Vec<PathBuf> {
 /// A checkpoint trained with other safety checks than the evaluation's is legitimate (to see
 /// what the checks do to a policy) but easy to do by accident: say so. `train` writes
 /// `train_config.json` beside its checkpoints; without one there is nothing to compare.
+/// The `train_config.json` that `train` wrote beside `checkpoint`: `None` without one, an error
+/// naming the file when it does not parse.
+fn trained_config(checkpoint: &Path) -> Option<Result<TrainConfig, String>> {
+    let path = checkpoint.parent()?.join("train_config.json");
+    let text = std::fs::read_to_string(&path).ok()?;
+    Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display())))
+}
+
 fn warn_if_trained_otherwise(checkpoint: &Path, env: &EnvConfig) {
-    let Some(path) = checkpoint.parent().map(|d| d.join("train_config.json")) else {
-        return;
-    };
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        return;
-    };
-    match serde_json::from_str::<TrainConfig>(&text) {
-        Ok(cfg) if cfg.env != *env && cfg.env.safety == env.safety => eprintln!(
+    match trained_config(checkpoint) {
+        Some(Ok(cfg)) if cfg.env != *env && cfg.env.safety == env.safety => eprintln!(
             "note: {} was trained under another environment than it is evaluated in (its \
              train_config.json)",
             checkpoint.display()
         ),
-        Ok(cfg) if cfg.env.safety != env.safety => eprintln!(
+        Some(Ok(cfg)) if cfg.env.safety != env.safety => eprintln!(
             "warning: {} was trained with safety checks {:?} but is evaluated with {:?} \
              (--safety-checks)",
             checkpoint.display(),
             cfg.env.safety,
             env.safety
         ),
-        Ok(_) => {}
-        Err(e) => eprintln!("warning: {}: {e}", path.display()),
+        Some(Ok(_)) | None => {}
+        Some(Err(e)) => eprintln!("warning: {e}"),
     }
 }
 
@@ -320,10 +322,7 @@ fn run(args: &Args) -> Result<(), String> {
         // The seed each checkpoint was trained with, from its `train_config.json`.
         training_seeds: checkpoints
             .iter()
-            .filter_map(|c| {
-                let text = std::fs::read_to_string(c.parent()?.join("train_config.json")).ok()?;
-                Some(serde_json::from_str::<TrainConfig>(&text).ok()?.seed)
-            })
+            .filter_map(|c| trained_config(c)?.ok().map(|cfg| cfg.seed))
             .collect(),
         episodes: args.episodes,
         densities: args.densities.clone(),
