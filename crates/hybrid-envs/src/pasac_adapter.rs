@@ -40,7 +40,10 @@ pub fn platform_space() -> HybridActionSpace {
     HybridActionSpace::new(3, Vec::new(), per_action).expect("Platform's bounds are valid")
 }
 
-/// Hard Move's action space for PASAC: `2^n` patterns, each with a parameter in `[-1, 1]`.
+/// Hard Move's action space for PASAC: `2^n` patterns, each with a parameter in `[-1, 1]`, and
+/// as each action's code ([`HybridActionSpace::with_action_codes`]) its actuator pattern: `n`
+/// values, 1 where actuator `j` fires (bit `n - 1 - j` of the action index, as
+/// [`HardMove::step`] reads it), else 0. Only `critic_input = "executed-code"` reads the codes.
 pub fn hard_move_space(n: usize) -> Result<HybridActionSpace> {
     if !(1..=hard_move::MAX_ACTUATORS).contains(&n) {
         return Err(EnvError::Invalid {
@@ -49,12 +52,15 @@ pub fn hard_move_space(n: usize) -> Result<HybridActionSpace> {
         });
     }
     let k = 1usize << n;
-    HybridActionSpace::new(k, Vec::new(), vec![vec![Bound::new(-1.0, 1.0)]; k]).map_err(|e| {
-        EnvError::Invalid {
+    let codes = (0..k)
+        .map(|a| (0..n).map(|j| ((a >> (n - 1 - j)) & 1) as f32).collect())
+        .collect();
+    HybridActionSpace::new(k, Vec::new(), vec![vec![Bound::new(-1.0, 1.0)]; k])
+        .and_then(|s| s.with_action_codes(codes))
+        .map_err(|e| EnvError::Invalid {
             field: "action space",
             reason: e.to_string(),
-        }
-    })
+        })
 }
 
 /// Platform as PASAC trains on it.
@@ -174,5 +180,38 @@ mod tests {
         a.discrete = 16;
         assert!(env.step(&a, &mut next).is_err());
         assert_eq!(platform_space().num_continuous(), 3);
+    }
+
+    #[test]
+    fn hard_move_codes_are_the_actuators_each_action_fires() {
+        // The push of action k is the sum of the directions j * 2 pi / n of the actuators it
+        // fires, over the longest such sum (the module docs); rebuild it from the codes alone.
+        let n = 6;
+        let space = hard_move_space(n).unwrap();
+        let env = HardMove::new(n, 0).unwrap();
+        let codes = space.action_codes().unwrap();
+        assert_eq!(codes.len(), 64);
+        assert_eq!(codes[0b100000], vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let raw: Vec<[f64; 2]> = codes
+            .iter()
+            .map(|c| {
+                let mut m = [0.0, 0.0];
+                for (j, &b) in c.iter().enumerate() {
+                    let a = j as f64 * std::f64::consts::TAU / n as f64;
+                    m[0] += f64::from(b) * a.cos();
+                    m[1] += f64::from(b) * a.sin();
+                }
+                m
+            })
+            .collect();
+        let longest = raw.iter().map(|m| m[0].hypot(m[1])).fold(0.0, f64::max);
+        for (k, m) in raw.iter().enumerate() {
+            let want = env.motion(k).unwrap();
+            // The original rounds each direction to 3 decimals.
+            assert!(
+                (m[0] / longest - want[0]).abs() < 2e-3 && (m[1] / longest - want[1]).abs() < 2e-3,
+                "action {k}: {m:?} vs {want:?}"
+            );
+        }
     }
 }

@@ -6,9 +6,11 @@ use rand::{Rng, SeedableRng, rngs::StdRng};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
+use crate::actor_heads::{CodedHeads, actor_dim};
 use crate::adam::{Adam, AdamMode};
+use crate::config::ParamHeads;
 use crate::config::PasacConfig;
-use crate::critic_view::ExecutedView;
+use crate::critic_view::{ExecutedView, critic_action_dim};
 use crate::error::{AgentError, DataError, check_finite, check_len};
 use crate::nets::{LayerTensors, Mlp, Networks, mlp_forward, twin_forward};
 use crate::replay::{Batch, ReplayBuffer, Transition};
@@ -90,6 +92,9 @@ pub struct Agent {
     pub(crate) space: HybridActionSpace,
     pub(crate) obs_dim: usize,
     pub(crate) act_dim: usize,
+    /// Width of the action part of the critics' input (`act_dim` unless
+    /// `CriticInput::ExecutedCode` narrows it).
+    pub(crate) critic_act_dim: usize,
     pub(crate) seed: u64,
     pub(crate) device: Device,
     pub(crate) nets: Networks,
@@ -111,8 +116,11 @@ pub struct Agent {
     host_xq: Vec<f32>,
     host_eps: Vec<f32>,
     host_logp_const: Vec<f32>,
-    /// The critic's view of actions under `CriticInput::Executed` (`None`: the raw output).
+    /// The critic's view of actions under `CriticInput::Executed` / `ExecutedCode` (`None`:
+    /// the raw output).
     executed_view: Option<ExecutedView>,
+    /// The tied parameter outputs under `ParamHeads::Coded` (`None`: one output per parameter).
+    coded_heads: Option<CodedHeads>,
 }
 
 fn lift2(layers: Vec<LayerTensors<2, 1>>) -> Vec<LayerTensors<2, 1>> {
@@ -157,7 +165,19 @@ impl Agent {
         };
         // Independent streams for initialisation, acting, replay sampling and update noise.
         let mut init_rng = StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0001);
-        let nets = Networks::new(obs_dim, act_dim, &config.hidden, &mut init_rng, &device);
+        let critic_act_dim = critic_action_dim(config.critic_input, &action_space);
+        let coded_heads = match config.param_heads {
+            ParamHeads::PerAction => None,
+            ParamHeads::Coded => Some(CodedHeads::new(&action_space, &device)?),
+        };
+        let nets = Networks::new(
+            obs_dim,
+            actor_dim(config.param_heads, &action_space),
+            critic_act_dim,
+            &config.hidden,
+            &mut init_rng,
+            &device,
+        );
         let (b1, b2, eps) = (config.adam_beta1, config.adam_beta2, config.adam_eps);
         let sizes2 = |m: &Mlp| -> Vec<usize> {
             m.layers
@@ -213,10 +233,12 @@ impl Agent {
                 config.straight_through_temperature,
                 &device,
             ),
+            coded_heads,
             config,
             space: action_space,
             obs_dim,
             act_dim,
+            critic_act_dim,
             seed,
             device,
             nets,
@@ -330,7 +352,12 @@ impl Agent {
             TensorData::new(obs.to_vec(), [1, self.obs_dim]),
             &self.device,
         );
-        let out = self.nets.actor.forward(x).into_data();
+        let out = self.nets.actor.forward(x);
+        let out = match &self.coded_heads {
+            Some(h) => h.expand(out),
+            None => out,
+        }
+        .into_data();
         let out = out.as_slice::<f32>().expect("f32 actor output");
         self.head.copy_from_slice(out);
         check_finite("actor output", &self.head)
@@ -517,11 +544,10 @@ impl Agent {
         for r in 0..bsz {
             self.host_xq
                 .extend_from_slice(&batch.obs[r * o..(r + 1) * o]);
-            let start = self.host_xq.len();
-            self.host_xq
-                .extend_from_slice(&batch.actions[r * d..(r + 1) * d]);
-            if let Some(view) = &self.executed_view {
-                view.apply_host(&mut self.host_xq[start..]);
+            let action = &batch.actions[r * d..(r + 1) * d];
+            match &self.executed_view {
+                Some(view) => view.apply_host(action, &mut self.host_xq),
+                None => self.host_xq.extend_from_slice(action),
             }
         }
         self.host_logp_const.clear();
@@ -538,7 +564,7 @@ impl Agent {
         };
         let obs = t2(&batch.obs, o);
         let next_obs = t2(&batch.next_obs, o);
-        let xq = t2(&self.host_xq, o + d);
+        let xq = t2(&self.host_xq, o + self.critic_act_dim);
         let rew = t2(&batch.rewards, 1);
         let not_done = t2(&batch.not_done, 1);
         let eps = t2(eps, d);
@@ -556,6 +582,10 @@ impl Agent {
 
         // Actor: reparameterised tanh-Gaussian sample and its log-probability.
         let head = mlp_forward(&actor_p, obs_ad.clone());
+        let head = match &self.coded_heads {
+            Some(h) => h.expand(head),
+            None => head,
+        };
         let mean = head.clone().narrow(1, 0, d);
         let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
         let log_std = head

@@ -248,15 +248,24 @@ impl Agent {
         // Bound what the header asks for by what the file holds before allocating anything:
         // every network parameter is at least 4 bytes of the networks section.
         let act_dim = header.action_space.actor_output_dim();
-        Networks::param_count(header.obs_dim, act_dim, &header.config.hidden)
-            .filter(|&c| c.checked_mul(4).is_some_and(|bytes| bytes <= n))
-            .ok_or_else(|| {
-                CheckpointError::Invalid(format!(
-                    "the header describes networks (obs_dim {}, actor output {act_dim}, hidden {:?}) \
+        let critic_act_dim =
+            crate::critic_view::critic_action_dim(header.config.critic_input, &header.action_space);
+        let actor_dim =
+            crate::actor_heads::actor_dim(header.config.param_heads, &header.action_space);
+        Networks::param_count(
+            header.obs_dim,
+            actor_dim,
+            critic_act_dim,
+            &header.config.hidden,
+        )
+        .filter(|&c| c.checked_mul(4).is_some_and(|bytes| bytes <= n))
+        .ok_or_else(|| {
+            CheckpointError::Invalid(format!(
+                "the header describes networks (obs_dim {}, actor output {act_dim}, hidden {:?}) \
                      larger than the {n} bytes the file holds for them",
-                    header.obs_dim, header.config.hidden
-                ))
-            })?;
+                header.obs_dim, header.config.hidden
+            ))
+        })?;
         if !header.log_alpha.is_finite() {
             return Err(CheckpointError::Invalid(format!(
                 "log alpha is not finite ({})",

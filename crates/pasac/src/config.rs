@@ -89,16 +89,49 @@ pub struct PasacConfig {
     #[serde(skip_serializing_if = "CriticInput::is_default")]
     pub critic_input: CriticInput,
     /// Temperature of the softmax whose gradient stands in for the argmax's under
-    /// [`CriticInput::Executed`] (the straight-through estimator's backward pass), on the
-    /// weights in actor-output units ([-1, 1]). Default 1: the weights' whole range then spans
-    /// odds of e^2, so every discrete action gets a share of the gradient, not only the ones
-    /// tied with the argmax. Unused under [`CriticInput::Weights`].
+    /// [`CriticInput::Executed`] and [`CriticInput::ExecutedCode`] (the straight-through
+    /// estimator's backward pass), on the weights in actor-output units ([-1, 1]). Default 1: the
+    /// weights' whole range then spans odds of e^2, so every discrete action gets a share of the
+    /// gradient, not only the ones tied with the argmax. Unused under [`CriticInput::Weights`].
     #[serde(skip_serializing_if = "is_one")]
     pub straight_through_temperature: f32,
+    /// How the actor's last layer yields the per-action parameters. Default
+    /// [`ParamHeads::PerAction`], the paper's; omitted from serialised configs while it is the
+    /// default.
+    #[serde(skip_serializing_if = "ParamHeads::is_default")]
+    pub param_heads: ParamHeads,
+}
+
+/// How the actor's last layer yields the per-action parameters (its weights and the shared
+/// parameters always have one output each).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParamHeads {
+    /// One output (mean and log std) per parameter of every action: action `k`'s parameter is
+    /// trained only through the Q values it reaches, which under
+    /// [`CriticInput::Executed`] / [`CriticInput::ExecutedCode`] are those of the steps that
+    /// executed `k`.
+    #[default]
+    PerAction,
+    /// Tied through the action codes
+    /// ([`HybridActionSpace::with_action_codes`](crate::HybridActionSpace::with_action_codes)):
+    /// the last layer emits, per parameter slot, one value per code entry and an intercept, and
+    /// action `k`'s parameter (mean and log std alike) is their dot product with `[code_k, 1]`.
+    /// Every step's gradient then trains every action's parameter, as HyAR's decoder shares one
+    /// network across discrete actions (Li et al. 2022). Needs codes and the same number of
+    /// parameters for every action.
+    Coded,
+}
+
+impl ParamHeads {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 /// What the twin Q networks take as the action part of their input. The networks' shapes are the
-/// same under both (one input per actor output), so either reads the other's checkpoints' sizes.
+/// same under [`Weights`](Self::Weights) and [`Executed`](Self::Executed) (one input per actor
+/// output); [`ExecutedCode`](Self::ExecutedCode) narrows the critics' input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CriticInput {
@@ -116,6 +149,17 @@ pub enum CriticInput {
     /// al. 2013): forward the one-hot, backward the gradient of
     /// `softmax(weights / straight_through_temperature)`.
     Executed,
+    /// The executed action, compactly: the shared parameters, then the executed action's own
+    /// parameters in slots shared by all actions (zero-padded to the most any action owns), then
+    /// the executed action's code (the space's
+    /// [`action_codes`](crate::HybridActionSpace::action_codes), or its one-hot when the space
+    /// has none). The critic's action input is then `shared + max own + code width` wide
+    /// instead of the actor's output width, and one set of first-layer weights reads every
+    /// action's parameters, so what it learns from one action carries over to actions with
+    /// similar codes, the role of HyAR's learned action representation (Li et al. 2022). The
+    /// weights get their gradient through the same straight-through estimator as
+    /// [`Executed`](Self::Executed).
+    ExecutedCode,
 }
 
 impl CriticInput {
@@ -154,6 +198,7 @@ impl Default for PasacConfig {
             optimizer_on_host: None,
             critic_input: CriticInput::Weights,
             straight_through_temperature: 1.0,
+            param_heads: ParamHeads::PerAction,
         }
     }
 }

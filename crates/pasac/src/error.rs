@@ -36,6 +36,14 @@ pub enum SpaceError {
         /// The upper bound given.
         high: f32,
     },
+    /// The discrete actions' codes
+    /// ([`HybridActionSpace::with_action_codes`](crate::HybridActionSpace::with_action_codes))
+    /// do not fit the space.
+    #[error("action codes: {reason}")]
+    ActionCodes {
+        /// What is wrong with them.
+        reason: String,
+    },
 }
 
 /// Anything [`Agent::new`](crate::Agent::new) can reject.
@@ -50,6 +58,12 @@ pub enum AgentError {
     /// The replay buffer could not be created (its size overflows or cannot be allocated).
     #[error(transparent)]
     Buffer(#[from] DataError),
+    /// [`ParamHeads::Coded`](crate::ParamHeads::Coded) does not fit the action space.
+    #[error("{reason}")]
+    ParamHeads {
+        /// What the space lacks.
+        reason: String,
+    },
 }
 
 /// Errors of [`Agent::save`](crate::Agent::save) and [`Agent::load`](crate::Agent::load).

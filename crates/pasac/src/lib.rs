@@ -12,7 +12,11 @@
 //!   normalised to [0, 1]; the discrete action is the argmax of the weights; the critics see
 //!   the state and all actor outputs (the paper's), or, with [`CriticInput::Executed`], only
 //!   the executed action: the argmax as a one-hot and its own parameters, with a
-//!   straight-through gradient into the weights.
+//!   straight-through gradient into the weights; [`CriticInput::ExecutedCode`] packs those
+//!   parameters into shared slots and describes the action by a code the space supplies
+//!   ([`HybridActionSpace::with_action_codes`]), and [`ParamHeads::Coded`] ties every action's
+//!   parameter output to that code, so that large discrete sets (Hard Move's 256 actions)
+//!   generalise across actions described alike.
 //! - Fixed temperature alpha (0.05) by default, learned alpha with a target entropy as an
 //!   option; every other default from the paper's Table 2 ([`PasacConfig`]).
 //! - Replay: a fixed-capacity ring buffer on flat `f32` storage (growing as it fills) with
@@ -124,6 +128,7 @@
 //! the same run, update statistics and checkpoint bytes.
 #![warn(missing_docs)]
 
+mod actor_heads;
 pub mod adam;
 pub mod agent;
 pub mod backend;
@@ -140,7 +145,7 @@ pub mod toy;
 
 pub use agent::{Agent, UpdateGradients, UpdateStats};
 pub use burn::tensor::Device;
-pub use config::{CriticInput, PasacConfig};
+pub use config::{CriticInput, ParamHeads, PasacConfig};
 pub use env::{
     Environment, StepOutcome, TrainError, TrainEvent, TrainOutcome, TrainSummary, evaluate, train,
 };

@@ -202,17 +202,22 @@ pub struct Networks {
 }
 
 impl Networks {
-    /// Fresh networks for `obs_dim` observations and `act_dim` actor outputs; the target V starts
-    /// as a copy of V (Algorithm 1: `psi_hat <- psi`).
+    /// Fresh networks for `obs_dim` observations, an actor emitting `actor_dim` means and as many
+    /// log stds (the action space's actor output width, unless
+    /// [`ParamHeads::Coded`](crate::ParamHeads::Coded) ties them) and critics taking
+    /// `critic_act_dim` action inputs (the actor output width, unless
+    /// [`CriticInput::ExecutedCode`](crate::CriticInput::ExecutedCode) narrows them); the target
+    /// V starts as a copy of V (Algorithm 1: `psi_hat <- psi`).
     pub fn new(
         obs_dim: usize,
-        act_dim: usize,
+        actor_dim: usize,
+        critic_act_dim: usize,
         hidden: &[usize],
         rng: &mut StdRng,
         device: &Device,
     ) -> Self {
-        let actor = Mlp::new(obs_dim, hidden, 2 * act_dim, rng, device);
-        let critic = TwinQ::new(obs_dim + act_dim, hidden, rng, device);
+        let actor = Mlp::new(obs_dim, hidden, 2 * actor_dim, rng, device);
+        let critic = TwinQ::new(obs_dim + critic_act_dim, hidden, rng, device);
         let value = Mlp::new(obs_dim, hidden, 1, rng, device);
         let value_target = Mlp {
             layers: value
@@ -237,7 +242,12 @@ impl Networks {
     /// How many `f32` parameters [`new`](Self::new) allocates for these sizes, or `None` when
     /// the count overflows `usize`: what a checkpoint's header is checked against before
     /// anything is allocated.
-    pub fn param_count(obs_dim: usize, act_dim: usize, hidden: &[usize]) -> Option<usize> {
+    pub fn param_count(
+        obs_dim: usize,
+        actor_dim: usize,
+        critic_act_dim: usize,
+        hidden: &[usize],
+    ) -> Option<usize> {
         fn mlp(d_in: usize, hidden: &[usize], d_out: usize) -> Option<usize> {
             let mut dims = vec![d_in];
             dims.extend_from_slice(hidden);
@@ -246,8 +256,8 @@ impl Networks {
                 w[0].checked_mul(w[1])?.checked_add(w[1])?.checked_add(acc)
             })
         }
-        let actor = mlp(obs_dim, hidden, act_dim.checked_mul(2)?)?;
-        let critic = mlp(obs_dim.checked_add(act_dim)?, hidden, 1)?.checked_mul(2)?;
+        let actor = mlp(obs_dim, hidden, actor_dim.checked_mul(2)?)?;
+        let critic = mlp(obs_dim.checked_add(critic_act_dim)?, hidden, 1)?.checked_mul(2)?;
         let value = mlp(obs_dim, hidden, 1)?.checked_mul(2)?; // V and its target
         actor.checked_add(critic)?.checked_add(value)
     }
@@ -338,7 +348,7 @@ mod tests {
     fn param_count_is_what_new_allocates() {
         let device = crate::backend::device("default").expect("a CPU backend");
         let mut rng = StdRng::seed_from_u64(0);
-        let nets = Networks::new(3, 5, &[7, 4], &mut rng, &device);
+        let nets = Networks::new(3, 5, 5, &[7, 4], &mut rng, &device);
         let allocated: usize = nets
             .actor
             .tensors()
@@ -355,9 +365,14 @@ mod tests {
             .sum();
         // By hand: actor 3*7+7 + 7*4+4 + 4*10+10 = 110; one Q 8*7+7 + 7*4+4 + 4+1 = 100;
         // one V 3*7+7 + 7*4+4 + 4+1 = 65. 110 + 2*100 + 2*65 = 440.
-        assert_eq!(Networks::param_count(3, 5, &[7, 4]), Some(440));
+        assert_eq!(Networks::param_count(3, 5, 5, &[7, 4]), Some(440));
         assert_eq!(allocated, 440);
-        assert_eq!(Networks::param_count(3, 5, &[usize::MAX]), None);
+        assert_eq!(Networks::param_count(3, 5, 5, &[usize::MAX]), None);
+        // A critic on 2 action inputs instead of 5: 3 fewer first-layer rows of 7, twice.
+        assert_eq!(
+            Networks::param_count(3, 5, 2, &[7, 4]),
+            Some(440 - 2 * 3 * 7)
+        );
         assert_eq!(nets.first_non_finite(), None);
     }
 }

@@ -56,6 +56,11 @@ pub struct HybridActionSpace {
     num_discrete: usize,
     shared: Vec<Bound>,
     per_action: Vec<Vec<Bound>>,
+    /// Optional description of each discrete action, see
+    /// [`with_action_codes`](Self::with_action_codes). Omitted from serialised spaces when absent,
+    /// so files written before the field existed read and write back unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    action_codes: Option<Vec<Vec<f32>>>,
 }
 
 impl HybridActionSpace {
@@ -84,6 +89,7 @@ impl HybridActionSpace {
             num_discrete,
             shared,
             per_action,
+            action_codes: None,
         };
         for (index, b) in space.bounds().enumerate() {
             if !(b.low.is_finite() && b.high.is_finite() && b.low < b.high) {
@@ -97,14 +103,42 @@ impl HybridActionSpace {
         Ok(space)
     }
 
+    /// Attaches a code to every discrete action: a fixed vector describing it (for example which
+    /// actuators it fires), row `k` for action `k`, all rows of one width. Only
+    /// [`CriticInput::ExecutedCode`](crate::CriticInput::ExecutedCode) reads them, in place of
+    /// the one-hot of the executed action, so that the critics can generalise between actions
+    /// that share parts of their description.
+    ///
+    /// # Errors
+    /// [`SpaceError::ActionCodes`] unless there is one row per discrete action, every row has
+    /// the same non-zero width and every value is finite.
+    pub fn with_action_codes(mut self, codes: Vec<Vec<f32>>) -> Result<Self, SpaceError> {
+        check_codes(self.num_discrete, &codes)?;
+        self.action_codes = Some(codes);
+        Ok(self)
+    }
+
+    /// The discrete actions' codes, if the space has them (row `k` for action `k`).
+    pub fn action_codes(&self) -> Option<&[Vec<f32>]> {
+        self.action_codes.as_deref()
+    }
+
     /// Checks a space that was deserialised rather than built with [`new`](Self::new).
     pub fn validate(&self) -> Result<(), SpaceError> {
         Self::new(
             self.num_discrete,
             self.shared.clone(),
             self.per_action.clone(),
-        )
-        .map(|_| ())
+        )?;
+        match &self.action_codes {
+            Some(codes) => check_codes(self.num_discrete, codes),
+            None => Ok(()),
+        }
+    }
+
+    /// The most parameters any one discrete action owns (0 without per-action parameters).
+    pub fn max_params_per_action(&self) -> usize {
+        self.per_action.iter().map(Vec::len).max().unwrap_or(0)
     }
 
     /// The number of discrete actions `K`.
@@ -206,6 +240,32 @@ impl HybridActionSpace {
         }
         Ok(())
     }
+}
+
+fn check_codes(num_discrete: usize, codes: &[Vec<f32>]) -> Result<(), SpaceError> {
+    let bad = |reason: String| Err(SpaceError::ActionCodes { reason });
+    if codes.len() != num_discrete {
+        return bad(format!(
+            "expected one code per discrete action ({num_discrete}), got {}",
+            codes.len()
+        ));
+    }
+    let width = codes.first().map_or(0, Vec::len);
+    if width == 0 {
+        return bad("codes must have at least one value".into());
+    }
+    for (k, c) in codes.iter().enumerate() {
+        if c.len() != width {
+            return bad(format!(
+                "code {k} has {} values, code 0 has {width}",
+                c.len()
+            ));
+        }
+        if let Some(v) = c.iter().find(|v| !v.is_finite()) {
+            return bad(format!("code {k} holds the non-finite value {v}"));
+        }
+    }
+    Ok(())
 }
 
 /// One hybrid action: the discrete choice, every continuous parameter (in its bounds) and the
@@ -351,6 +411,43 @@ mod tests {
                 expected: 3,
                 got: 2
             })
+        ));
+    }
+
+    #[test]
+    fn action_codes_are_checked_and_serialised_only_when_present() {
+        let space = HybridActionSpace::new(2, vec![Bound::new(-1.0, 1.0)], vec![]).unwrap();
+        let plain = serde_json::to_string(&space).unwrap();
+        assert!(!plain.contains("action_codes"));
+        let coded = space
+            .clone()
+            .with_action_codes(vec![vec![0.0, 1.0], vec![1.0, 1.0]])
+            .unwrap();
+        assert_eq!(coded.action_codes().unwrap()[1], [1.0, 1.0]);
+        let back: HybridActionSpace =
+            serde_json::from_str(&serde_json::to_string(&coded).unwrap()).unwrap();
+        assert_eq!(back, coded);
+        assert_eq!(
+            serde_json::from_str::<HybridActionSpace>(&plain).unwrap(),
+            space
+        );
+        for bad in [
+            vec![vec![1.0]],                 // one row for two actions
+            vec![vec![], vec![]],            // no width
+            vec![vec![1.0], vec![1.0, 0.0]], // ragged
+            vec![vec![1.0], vec![f32::NAN]], // not finite
+        ] {
+            assert!(matches!(
+                space.clone().with_action_codes(bad),
+                Err(SpaceError::ActionCodes { .. })
+            ));
+        }
+        // A deserialised space with bad codes fails validation.
+        let mut broken = coded;
+        broken.action_codes = Some(vec![vec![1.0]]);
+        assert!(matches!(
+            broken.validate(),
+            Err(SpaceError::ActionCodes { .. })
         ));
     }
 }
