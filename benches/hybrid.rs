@@ -3,7 +3,9 @@
 //! Move at each number of discrete actions K = 2^n (16, 64, 256, 1024) and on Platform (K = 3),
 //! as environment steps per second with one update per step, so the cost of a large discrete set
 //! is visible; and the same at K = 16 and 256 with the executed-action critic
-//! (`critic_input = "executed"`, `configs/hybrid/hard-move-executed.toml`).
+//! (`critic_input = "executed"`, `configs/hybrid/hard-move-executed.toml`), and at K = 16, 256
+//! and 1024 with the compact critic and tied parameter outputs (`critic_input =
+//! "executed-code"`, `param_heads = "coded"`, `configs/hybrid/hard-move-code-tied.toml`).
 //!
 //! `cargo bench --bench hybrid`
 
@@ -15,7 +17,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use hybrid_envs::hard_move::HardMove;
 use hybrid_envs::pasac_adapter::{HardMoveEnv, PlatformEnv, hard_move_space, platform_space};
 use hybrid_envs::platform::{Platform, PlatformAction};
-use pasac::{Agent, CriticInput, Environment, HybridActionSpace, PasacConfig};
+use pasac::{Agent, CriticInput, Environment, HybridActionSpace, ParamHeads, PasacConfig};
 
 fn env_steps(c: &mut Criterion) {
     let mut g = c.benchmark_group("hybrid_env");
@@ -69,9 +71,14 @@ fn train_steps<E: Environment>(agent: &mut Agent, env: &mut E, steps: u64) {
 }
 
 /// An agent with the networks and batch of `configs/hybrid/*.toml` (hidden 64 x 64, batch 128).
-fn agent(space: HybridActionSpace, obs: usize, critic_input: CriticInput) -> Agent {
+fn agent(
+    space: HybridActionSpace,
+    obs: usize,
+    (critic_input, param_heads): (CriticInput, ParamHeads),
+) -> Agent {
     let config = PasacConfig {
         critic_input,
+        param_heads,
         learning_starts: 200,
         hidden: vec![64, 64],
         batch_size: 128,
@@ -87,19 +94,23 @@ fn training(c: &mut Criterion) {
     let mut g = c.benchmark_group("hybrid_train");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
     const STEPS: u64 = 100;
+    const PAPER: (CriticInput, ParamHeads) = (CriticInput::Weights, ParamHeads::PerAction);
+    const EXECUTED: (CriticInput, ParamHeads) = (CriticInput::Executed, ParamHeads::PerAction);
+    const CODE_TIED: (CriticInput, ParamHeads) = (CriticInput::ExecutedCode, ParamHeads::Coded);
     g.throughput(Throughput::Elements(STEPS));
     {
         let mut env = PlatformEnv::new(1, Some(200));
-        let mut a = agent(platform_space(), 9, CriticInput::Weights);
+        let mut a = agent(platform_space(), 9, PAPER);
         train_steps(&mut a, &mut env, 300);
         g.bench_function(BenchmarkId::new("platform", 3), |b| {
             b.iter(|| train_steps(&mut a, &mut env, STEPS))
         });
     }
     let runs = [4usize, 6, 8, 10]
-        .map(|n| ("hard_move_k", n, CriticInput::Weights))
+        .map(|n| ("hard_move_k", n, PAPER))
         .into_iter()
-        .chain([4usize, 8].map(|n| ("hard_move_executed_k", n, CriticInput::Executed)));
+        .chain([4usize, 8].map(|n| ("hard_move_executed_k", n, EXECUTED)))
+        .chain([4usize, 8, 10].map(|n| ("hard_move_code_tied_k", n, CODE_TIED)));
     for (name, n, input) in runs {
         let mut env = HardMoveEnv::new(n, 1).unwrap();
         let mut a = agent(hard_move_space(n).unwrap(), 4, input);
