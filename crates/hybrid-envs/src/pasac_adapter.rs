@@ -43,7 +43,8 @@ pub fn platform_space() -> HybridActionSpace {
 /// Hard Move's action space for PASAC: `2^n` patterns, each with a parameter in `[-1, 1]`, and
 /// as each action's code ([`HybridActionSpace::with_action_codes`]) its actuator pattern: `n`
 /// values, 1 where actuator `j` fires (bit `n - 1 - j` of the action index, as
-/// [`HardMove::step`] reads it), else 0. Only `critic_input = "executed-code"` reads the codes.
+/// [`HardMove::step`] reads it), else 0. Only `critic_input = "executed-code"` and
+/// `param_heads = "coded"` read the codes.
 pub fn hard_move_space(n: usize) -> Result<HybridActionSpace> {
     if !(1..=hard_move::MAX_ACTUATORS).contains(&n) {
         return Err(EnvError::Invalid {

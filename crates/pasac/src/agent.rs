@@ -142,7 +142,8 @@ impl Agent {
     /// on `device` (any enabled burn backend; its autodiff twin is used for updates).
     ///
     /// # Errors
-    /// [`AgentError`] when the configuration does not validate or `obs_dim` is zero.
+    /// [`AgentError`] when the configuration or the action space does not validate, `obs_dim`
+    /// is zero, or [`ParamHeads::Coded`] does not fit the space.
     pub fn new(
         config: PasacConfig,
         obs_dim: usize,
@@ -151,6 +152,7 @@ impl Agent {
         seed: u64,
     ) -> Result<Self, AgentError> {
         config.validate()?;
+        action_space.validate()?;
         if obs_dim == 0 {
             return Err(AgentError::ZeroObservationDim);
         }

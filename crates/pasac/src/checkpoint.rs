@@ -261,7 +261,8 @@ impl Agent {
         .filter(|&c| c.checked_mul(4).is_some_and(|bytes| bytes <= n))
         .ok_or_else(|| {
             CheckpointError::Invalid(format!(
-                "the header describes networks (obs_dim {}, actor output {act_dim}, hidden {:?}) \
+                "the header describes networks (obs_dim {}, actor output {act_dim} from \
+                     {actor_dim} raw outputs, critic action input {critic_act_dim}, hidden {:?}) \
                      larger than the {n} bytes the file holds for them",
                 header.obs_dim, header.config.hidden
             ))

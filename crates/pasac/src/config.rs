@@ -107,17 +107,17 @@ pub struct PasacConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ParamHeads {
-    /// One output (mean and log std) per parameter of every action: action `k`'s parameter is
-    /// trained only through the Q values it reaches, which under
+    /// One output (mean and log std) per parameter of every action: action `k`'s parameter
+    /// gets a Q gradient only from the Q values it reaches, which under
     /// [`CriticInput::Executed`] / [`CriticInput::ExecutedCode`] are those of the steps that
-    /// executed `k`.
+    /// executed `k` (the entropy term reaches every output on every step).
     #[default]
     PerAction,
     /// Tied through the action codes
     /// ([`HybridActionSpace::with_action_codes`](crate::HybridActionSpace::with_action_codes)):
     /// the last layer emits, per parameter slot, one value per code entry and an intercept, and
     /// action `k`'s parameter (mean and log std alike) is their dot product with `[code_k, 1]`.
-    /// Every step's gradient then trains every action's parameter, as HyAR's decoder shares one
+    /// Every step's Q gradient then trains every action's parameter, as HyAR's decoder shares one
     /// network across discrete actions (Li et al. 2022). Needs codes and the same number of
     /// parameters for every action.
     Coded,

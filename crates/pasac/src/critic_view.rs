@@ -49,6 +49,25 @@ struct Compact {
     codes: Option<(Vec<f32>, usize, Tensor<2>)>,
 }
 
+/// What [`CriticInput::Executed`] keeps: the full-width gating of every parameter column.
+struct Gated {
+    /// For every continuous column, the discrete action owning it (`None`: a shared parameter).
+    owner: Vec<Option<usize>>,
+    /// `[k, nc]`: 1 where column `j` is a parameter of action `k`.
+    gate: Tensor<2>,
+    /// `[1, nc]`: 1 on the shared parameters' columns.
+    shared: Tensor<2>,
+}
+
+/// The layout of one of the two executed views.
+enum Layout {
+    /// [`CriticInput::Executed`].
+    Gated(Box<Gated>),
+    /// [`CriticInput::ExecutedCode`]: nothing `K x nc` is built, so large discrete sets stay
+    /// cheap.
+    Compact(Box<Compact>),
+}
+
 /// Precomputed layout of the executed-action view for one action space.
 pub(crate) struct ExecutedView {
     /// Continuous width `nc`; the weights follow at `nc..nc + k`.
@@ -59,14 +78,7 @@ pub(crate) struct ExecutedView {
     ns: usize,
     /// Where each action's own parameters sit in the continuous vector.
     ranges: Vec<Range<usize>>,
-    /// For every continuous column, the discrete action owning it (`None`: a shared parameter).
-    owner: Vec<Option<usize>>,
-    /// `[k, nc]`: 1 where column `j` is a parameter of action `k` ([`CriticInput::Executed`]).
-    gate: Tensor<2>,
-    /// `[1, nc]`: 1 on the shared parameters' columns ([`CriticInput::Executed`]).
-    shared: Tensor<2>,
-    /// `Some` under [`CriticInput::ExecutedCode`].
-    compact: Option<Compact>,
+    layout: Layout,
     temperature: f32,
 }
 
@@ -91,19 +103,25 @@ impl ExecutedView {
             space.num_shared(),
         );
         let ranges: Vec<Range<usize>> = (0..k).map(|a| space.param_range(a)).collect();
-        let mut owner = vec![None; nc];
-        let mut gate = vec![0.0f32; k * nc];
-        for (a, r) in ranges.iter().enumerate() {
-            for j in r.clone() {
-                owner[j] = Some(a);
-                gate[a * nc + j] = 1.0;
+        let layout = if input == CriticInput::Executed {
+            let mut owner = vec![None; nc];
+            let mut gate = vec![0.0f32; k * nc];
+            for (a, r) in ranges.iter().enumerate() {
+                for j in r.clone() {
+                    owner[j] = Some(a);
+                    gate[a * nc + j] = 1.0;
+                }
             }
-        }
-        let shared: Vec<f32> = owner
-            .iter()
-            .map(|o| if o.is_none() { 1.0 } else { 0.0 })
-            .collect();
-        let compact = (input == CriticInput::ExecutedCode).then(|| {
+            let shared: Vec<f32> = owner
+                .iter()
+                .map(|o| if o.is_none() { 1.0 } else { 0.0 })
+                .collect();
+            Layout::Gated(Box::new(Gated {
+                owner,
+                gate: matrix(gate, k, nc, device),
+                shared: matrix(shared, 1, nc, device),
+            }))
+        } else {
             let slots = space.max_params_per_action();
             let uniform = ranges.iter().all(|r| r.len() == slots);
             let own = nc - ns;
@@ -126,21 +144,18 @@ impl ExecutedView {
                 let t = matrix(flat.clone(), k, width, device);
                 (flat, width, t)
             });
-            Compact {
+            Layout::Compact(Box::new(Compact {
                 slots,
                 gate_place,
                 codes,
-            }
-        });
+            }))
+        };
         Some(Self {
             nc,
             k,
             ns,
             ranges,
-            gate: matrix(gate, k, nc, device),
-            shared: matrix(shared, 1, nc, device),
-            owner,
-            compact,
+            layout,
             temperature,
         })
     }
@@ -151,16 +166,16 @@ impl ExecutedView {
     pub(crate) fn apply_host(&self, row: &[f32], out: &mut Vec<f32>) {
         let (cont, w) = row.split_at(self.nc);
         let best = argmax(w);
-        match &self.compact {
-            None => {
+        match &self.layout {
+            Layout::Gated(g) => {
                 out.extend(
                     cont.iter()
-                        .zip(&self.owner)
+                        .zip(&g.owner)
                         .map(|(&x, o)| if o.is_some_and(|a| a != best) { 0.0 } else { x }),
                 );
                 out.extend((0..self.k).map(|a| if a == best { 1.0 } else { 0.0 }));
             }
-            Some(c) => {
+            Layout::Compact(c) => {
                 out.extend_from_slice(&cont[..self.ns]);
                 let own = &cont[self.ranges[best].clone()];
                 out.extend_from_slice(own);
@@ -201,14 +216,17 @@ impl ExecutedView {
         );
         // Forward: hard. Backward: d soft.
         let onehot = soft.clone() - soft.detach() + hard;
-        let Some(c) = &self.compact else {
-            if self.nc == 0 {
-                return onehot;
+        let c = match &self.layout {
+            Layout::Compact(c) => c,
+            Layout::Gated(g) => {
+                if self.nc == 0 {
+                    return onehot;
+                }
+                let gate = onehot.clone().matmul(g.gate.clone().to_device(&device))
+                    + g.shared.clone().to_device(&device);
+                let cont = u.narrow(1, 0, self.nc) * gate;
+                return Tensor::cat(vec![cont, onehot], 1);
             }
-            let gate = onehot.clone().matmul(self.gate.clone().to_device(&device))
-                + self.shared.clone().to_device(&device);
-            let cont = u.narrow(1, 0, self.nc) * gate;
-            return Tensor::cat(vec![cont, onehot], 1);
         };
         let mut parts = Vec::with_capacity(3);
         if self.ns > 0 {
@@ -461,6 +479,31 @@ mod tests {
                 (g[3 + i] - want[i]).abs() < 1e-5,
                 "w{i}: {} vs {}",
                 g[3 + i],
+                want[i]
+            );
+        }
+    }
+
+    #[test]
+    fn compact_straight_through_matches_the_hand_gradient_with_two_parameters_each() {
+        let device = crate::backend::device("default").unwrap();
+        // Two actions owning two parameters each, no codes: the reshape path with two slots.
+        let b = Bound::new(-1.0, 1.0);
+        let space = HybridActionSpace::new(2, vec![], vec![vec![b, b], vec![b, b]]).unwrap();
+        let view = ExecutedView::new(CriticInput::ExecutedCode, &space, 1.0, &device).unwrap();
+        // [a0p0, a0p1, a1p0, a1p1 | w0, w1]: action 1 wins.
+        let row = [0.1f32, 0.2, 0.3, 0.4, -0.5, 0.5];
+        let c = [2.0f32, 3.0, 5.0, 7.0];
+        let (forward, g) = forward_and_grad(&view, &row, &c);
+        assert_eq!(forward, [0.3, 0.4, 0.0, 1.0]);
+        assert_eq!(&g[..4], &[0.0, 0.0, 2.0, 3.0]);
+        // k = 0: 2 * 0.1 + 3 * 0.2 + 5; k = 1: 2 * 0.3 + 3 * 0.4 + 7.
+        let want = softmax_grad(&row[4..], &[5.8, 8.8], 1.0);
+        for i in 0..2 {
+            assert!(
+                (g[4 + i] - want[i]).abs() < 1e-5,
+                "w{i}: {} vs {}",
+                g[4 + i],
                 want[i]
             );
         }

@@ -58,6 +58,9 @@ pub enum AgentError {
     /// The replay buffer could not be created (its size overflows or cannot be allocated).
     #[error(transparent)]
     Buffer(#[from] DataError),
+    /// The action space does not validate (a deserialised space, say).
+    #[error(transparent)]
+    Space(#[from] SpaceError),
     /// [`ParamHeads::Coded`](crate::ParamHeads::Coded) does not fit the action space.
     #[error("{reason}")]
     ParamHeads {

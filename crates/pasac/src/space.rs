@@ -104,10 +104,11 @@ impl HybridActionSpace {
     }
 
     /// Attaches a code to every discrete action: a fixed vector describing it (for example which
-    /// actuators it fires), row `k` for action `k`, all rows of one width. Only
-    /// [`CriticInput::ExecutedCode`](crate::CriticInput::ExecutedCode) reads them, in place of
+    /// actuators it fires), row `k` for action `k`, all rows of one width.
+    /// [`CriticInput::ExecutedCode`](crate::CriticInput::ExecutedCode) reads them in place of
     /// the one-hot of the executed action, so that the critics can generalise between actions
-    /// that share parts of their description.
+    /// that share parts of their description, and [`ParamHeads::Coded`](crate::ParamHeads::Coded)
+    /// ties the actor's per-action parameter outputs to them; nothing else reads them.
     ///
     /// # Errors
     /// [`SpaceError::ActionCodes`] unless there is one row per discrete action, every row has

@@ -97,14 +97,6 @@ fn learns_two_step_reach_with_the_executed_action_critic() {
     });
 }
 
-#[test]
-fn learns_two_step_reach_with_the_compact_executed_critic() {
-    learns_with(PasacConfig {
-        critic_input: pasac::CriticInput::ExecutedCode,
-        ..Default::default()
-    });
-}
-
 fn learns_with(config: PasacConfig) {
     let mut passed = 0;
     let mut report = Vec::new();

@@ -17,6 +17,22 @@ fn space(codes: Vec<Vec<f32>>) -> HybridActionSpace {
         .unwrap()
 }
 
+/// Two transitions, `[p0, p1, p2 | w0, w1, w2]` actions executing action 0 and action 2, and
+/// their reparameterisation noise.
+fn batch() -> (pasac::replay::Batch, Vec<f32>) {
+    let batch = pasac::replay::Batch {
+        size: 2,
+        obs: vec![0.1, 0.2, -0.3, 0.4],
+        actions: vec![
+            0.5, -0.5, 0.1, 0.9, -0.2, 0.0, 0.7, 0.3, 0.2, 0.1, -0.7, 0.8,
+        ],
+        rewards: vec![1.0, -0.5],
+        next_obs: vec![0.0, 0.1, 0.2, 0.3],
+        not_done: vec![1.0, 0.0],
+    };
+    (batch, (0..12).map(|i| 0.1 * i as f32 - 0.6).collect())
+}
+
 fn config() -> PasacConfig {
     PasacConfig {
         hidden: vec![8, 8],
@@ -38,11 +54,23 @@ fn actions_with_the_same_code_get_the_same_parameter() {
     .unwrap();
     // Each half of the raw output: (2 code entries + 1 intercept) * 1 parameter + 3 weights.
     assert_eq!(agent.networks().actor.d_out(), 2 * (3 + 3));
-    for obs in [[0.1, -0.4], [0.9, 0.3], [-0.5, 0.0]] {
-        let a = agent.act_deterministic(&obs).unwrap();
-        assert_eq!(a.continuous[0], a.continuous[1]);
-        assert_ne!(a.continuous[0], a.continuous[2]);
+    let check = |agent: &mut Agent| {
+        for obs in [[0.1, -0.4], [0.9, 0.3], [-0.5, 0.0]] {
+            let a = agent.act_deterministic(&obs).unwrap();
+            assert_eq!(a.continuous[0], a.continuous[1]);
+            assert_ne!(a.continuous[0], a.continuous[2]);
+        }
+    };
+    check(&mut agent);
+    // Training moves the tied outputs, never the tie: after updates on a batch that executed
+    // actions 0 and 2 only, action 1's parameter still equals action 0's.
+    let (batch, eps) = batch();
+    let before = agent.act_deterministic(&[0.1, -0.4]).unwrap();
+    for _ in 0..5 {
+        agent.update_on_batch(&batch, &eps).unwrap();
     }
+    assert_ne!(agent.act_deterministic(&[0.1, -0.4]).unwrap(), before);
+    check(&mut agent);
 }
 
 #[test]
@@ -63,17 +91,7 @@ fn coded_heads_round_trip_through_a_checkpoint_and_train() {
         agent.act_deterministic(&obs).unwrap(),
         back.act_deterministic(&obs).unwrap()
     );
-    let batch = pasac::replay::Batch {
-        size: 2,
-        obs: vec![0.1, 0.2, -0.3, 0.4],
-        actions: vec![
-            0.5, -0.5, 0.1, 0.9, -0.2, 0.0, -0.1, 0.3, 0.2, 0.8, -0.7, 0.1,
-        ],
-        rewards: vec![1.0, -0.5],
-        next_obs: vec![0.0, 0.1, 0.2, 0.3],
-        not_done: vec![1.0, 0.0],
-    };
-    let eps: Vec<f32> = (0..12).map(|i| 0.1 * i as f32 - 0.6).collect();
+    let (batch, eps) = batch();
     let (stats, grads) = agent.update_on_batch(&batch, &eps).unwrap();
     assert!(stats.actor_loss.is_finite() && stats.entropy.is_finite());
     // The tied last layer got a gradient: the actor's last weight tensor is [8, 12].
