@@ -309,49 +309,24 @@ mod tests {
         let view =
             ExecutedView::new(CriticInput::Executed, &space(), temperature, &device).unwrap();
         let row = [0.5f32, 0.1, 0.2, 0.3, -0.4, 0.0, 0.9];
-        let u = Tensor::<2>::from_data(TensorData::new(row.to_vec(), [1, 7]), &device)
-            .autodiff()
-            .require_grad();
-        let out = view.apply(u.clone());
-        let forward = out
-            .clone()
-            .inner()
-            .into_data()
-            .try_into_vec::<f32>()
-            .unwrap();
-        let mut host = Vec::new();
-        view.apply_host(&row, &mut host);
-        assert_eq!(forward, host);
-
         // Loss = c . out with c = 1 on the continuous part and [1, 2, 3] on the one-hot. The
         // continuous gradient is c times the gate: 1 for the shared parameter and the executed
         // action's (2), 0 for action 0's. Through the gates each action's parameters add
         // c * u to its one-hot entry's weight, so the one-hot sees c' = [1 + 0.1, 2, 3 + 0.2 +
         // 0.3], and d/dw_i = p_i (c'_i - sum_j c'_j p_j) / T with p = softmax(w / T).
-        let c = Tensor::<2>::from_data(
-            TensorData::new(vec![1.0f32, 1.0, 1.0, 1.0, 1.0, 2.0, 3.0], [1, 7]),
-            &device,
-        )
-        .autodiff();
-        let grads = (out * c).sum().backward();
-        let g = u
-            .grad(&grads)
-            .unwrap()
-            .into_data()
-            .try_into_vec::<f32>()
-            .unwrap();
+        let c = [1.0f32, 1.0, 1.0, 1.0, 1.0, 2.0, 3.0];
+        let (forward, g) = forward_and_grad(&view, &row, &c);
+        let mut host = Vec::new();
+        view.apply_host(&row, &mut host);
+        assert_eq!(forward, host);
         assert_eq!(&g[..4], &[1.0, 0.0, 1.0, 1.0]);
-        let w = [-0.4f32, 0.0, 0.9];
-        let c1 = [1.1f32, 2.0, 3.5];
-        let z: f32 = w.iter().map(|v| (v / temperature).exp()).sum();
-        let p: Vec<f32> = w.iter().map(|v| (v / temperature).exp() / z).collect();
-        let cbar: f32 = (0..3).map(|j| c1[j] * p[j]).sum();
+        let want = softmax_grad(&row[4..], &[1.1, 2.0, 3.5], temperature);
         for i in 0..3 {
-            let expected = p[i] * (c1[i] - cbar) / temperature;
             assert!(
-                (g[4 + i] - expected).abs() < 1e-5,
-                "w{i}: {} vs {expected}",
-                g[4 + i]
+                (g[4 + i] - want[i]).abs() < 1e-5,
+                "w{i}: {} vs {}",
+                g[4 + i],
+                want[i]
             );
         }
     }
