@@ -112,6 +112,8 @@ struct CurvePoint {
     step: u64,
     mean_return: f64,
     success_rate: f64,
+    /// Fraction of the greedy steps whose argmax weight was tied ([`argmax_is_tied`]).
+    tied_argmax_fraction: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     train_episode_return: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -124,6 +126,8 @@ struct Evaluation {
     episodes: usize,
     mean_return: f64,
     success_rate: f64,
+    /// Fraction of the greedy steps whose largest discrete weight was shared by another.
+    tied_argmax_fraction: f64,
 }
 
 /// One training seed's outcome.
@@ -220,6 +224,7 @@ fn evaluate(
     let (mut obs, mut next) = (vec![0.0f32; n], vec![0.0f32; n]);
     let mut action = HybridAction::zeros(agent.action_space());
     let (mut total, mut successes) = (0.0f64, 0usize);
+    let (mut steps, mut tied) = (0usize, 0usize);
     for k in 0..episodes {
         env.reset(Some(eval_seed(k)), &mut obs)
             .map_err(|e| e.to_string())?;
@@ -227,6 +232,8 @@ fn evaluate(
             agent
                 .act_deterministic_into(&obs, &mut action)
                 .map_err(|e| e.to_string())?;
+            steps += 1;
+            tied += usize::from(argmax_is_tied(&action.weights));
             let out = env.step(&action, &mut next).map_err(|e| e.to_string())?;
             total += f64::from(out.reward);
             std::mem::swap(&mut obs, &mut next);
@@ -240,7 +247,16 @@ fn evaluate(
         episodes,
         mean_return: total / episodes.max(1) as f64,
         success_rate: successes as f64 / episodes.max(1) as f64,
+        tied_argmax_fraction: tied as f64 / steps.max(1) as f64,
     })
+}
+
+/// Whether more than one discrete weight equals the largest: the argmax is then decided by the
+/// lowest-index rule, not by the actor (tanh saturates to exactly 1 in f32 for inputs above
+/// about 9).
+fn argmax_is_tied(weights: &[f32]) -> bool {
+    let max = weights.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    weights.iter().filter(|&&w| w == max).count() > 1
 }
 
 fn train_seed(bench: Bench, n: usize, cfg: &BenchConfig, seed: u64) -> Result<SeedResult, String> {
@@ -310,6 +326,7 @@ fn train_on<E: BenchEnv>(
                             step,
                             mean_return: e.mean_return,
                             success_rate: e.success_rate,
+                            tied_argmax_fraction: e.tied_argmax_fraction,
                             train_episode_return: (returns > 0)
                                 .then(|| return_sum / returns as f64),
                             last_update,
@@ -320,9 +337,11 @@ fn train_on<E: BenchEnv>(
                     if bench == Bench::HardMove {
                         let (alpha, entropy) =
                             last_update.map_or((f32::NAN, f32::NAN), |u| (u.alpha, u.entropy));
+                        let (success, tied) = curve
+                            .last()
+                            .map_or((0.0, 0.0), |c| (c.success_rate, c.tied_argmax_fraction));
                         eprintln!(
-                            "seed {seed} step {step}: success {:.2} (alpha {alpha:.4}, entropy {entropy:.1})",
-                            curve.last().map_or(0.0, |c| c.success_rate)
+                            "seed {seed} step {step}: success {success:.2} (alpha {alpha:.4}, entropy {entropy:.1}, tied argmax {tied:.2})"
                         );
                     } else {
                         eprintln!(
