@@ -44,6 +44,9 @@ pub struct UpdateStats {
     pub v_mean: f32,
     /// The temperature used in this step.
     pub alpha: f32,
+    /// The factor [`LrSchedule::factor`](crate::LrSchedule::factor) put on the actor and critic
+    /// learning rates in this step (1 under the default constant schedule).
+    pub lr_factor: f32,
 }
 
 /// The gradient of every trainable parameter tensor in one update, as
@@ -666,7 +669,8 @@ impl Agent {
                 net(c).extend(g.iter().map(|t| t.host_copy()));
             }
         };
-        let (alr, clr) = (self.config.actor_lr, self.config.critic_lr);
+        let f = self.config.lr_schedule.factor(self.updates);
+        let (alr, clr) = (self.config.actor_lr * f, self.config.critic_lr * f);
         self.adam_actor.begin_step();
         for (i, (l, (w, b))) in self.nets.actor.layers.iter_mut().zip(&actor_p).enumerate() {
             let gw = w.grad_remove(&mut grads).expect("actor weight grad");
@@ -736,6 +740,7 @@ impl Agent {
             q2_mean: s[5],
             v_mean: s[6],
             alpha,
+            lr_factor: f,
         };
         Ok((stats, captured))
     }

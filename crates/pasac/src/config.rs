@@ -100,6 +100,63 @@ pub struct PasacConfig {
     /// default.
     #[serde(skip_serializing_if = "ParamHeads::is_default")]
     pub param_heads: ParamHeads,
+    /// How the actor, critic and V learning rates change over the updates. Default
+    /// [`LrSchedule::Constant`] (the paper's); omitted from serialised configs while it is the
+    /// default. The temperature's rate [`alpha_lr`](Self::alpha_lr) is never scheduled.
+    #[serde(skip_serializing_if = "LrSchedule::is_default")]
+    pub lr_schedule: LrSchedule,
+}
+
+/// How the learning rates [`actor_lr`](PasacConfig::actor_lr) and
+/// [`critic_lr`](PasacConfig::critic_lr) change over the gradient updates. In TOML:
+/// `lr_schedule = { linear = { updates = 99000, final_fraction = 0.0 } }`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LrSchedule {
+    /// The configured rates at every update.
+    #[default]
+    Constant,
+    /// Linear annealing, as CleanRL's PPO anneals its rate: update `i` (counted from 0) uses the
+    /// configured rate times `1 - (1 - final_fraction) * min(i, updates) / updates`, so the
+    /// first update has the full rate, update `updates` and every later one `final_fraction`
+    /// of it. A policy that has learned then stops drifting on the critics' late errors.
+    Linear {
+        /// Updates over which the rate falls (at least 1); set it to the run's number of
+        /// updates (environment steps minus `learning_starts`, times `gradient_steps`).
+        updates: u64,
+        /// The fraction of the configured rate left at the end, in [0, 1].
+        final_fraction: f32,
+    },
+}
+
+impl LrSchedule {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The factor on the configured rates at update `update` (counted from 0).
+    ///
+    /// ```
+    /// use pasac::LrSchedule;
+    /// let s = LrSchedule::Linear { updates: 100, final_fraction: 0.2 };
+    /// assert_eq!(s.factor(0), 1.0);
+    /// assert!((s.factor(50) - 0.6).abs() < 1e-6);
+    /// assert!((s.factor(100) - 0.2).abs() < 1e-6);
+    /// assert!((s.factor(1000) - 0.2).abs() < 1e-6);
+    /// assert_eq!(LrSchedule::Constant.factor(1000), 1.0);
+    /// ```
+    pub fn factor(&self, update: u64) -> f32 {
+        match *self {
+            Self::Constant => 1.0,
+            Self::Linear {
+                updates,
+                final_fraction,
+            } => {
+                let done = update.min(updates) as f64 / updates.max(1) as f64;
+                (1.0 - (1.0 - final_fraction as f64) * done) as f32
+            }
+        }
+    }
 }
 
 /// How the actor's last layer yields the per-action parameters (its weights and the shared
@@ -199,6 +256,7 @@ impl Default for PasacConfig {
             critic_input: CriticInput::Weights,
             straight_through_temperature: 1.0,
             param_heads: ParamHeads::PerAction,
+            lr_schedule: LrSchedule::Constant,
         }
     }
 }
@@ -296,6 +354,21 @@ impl PasacConfig {
             "straight_through_temperature",
             self.straight_through_temperature,
         )?;
+        if let LrSchedule::Linear {
+            updates,
+            final_fraction,
+        } = self.lr_schedule
+        {
+            if updates == 0 {
+                return Err(err("lr_schedule", "linear: updates must be at least 1"));
+            }
+            if !(0.0..=1.0).contains(&final_fraction) {
+                return Err(err(
+                    "lr_schedule",
+                    format!("linear: final_fraction must be in [0, 1], got {final_fraction}"),
+                ));
+            }
+        }
         finite("log_std_min", self.log_std_min)?;
         finite("log_std_max", self.log_std_max)?;
         if self.log_std_min >= self.log_std_max {

@@ -18,7 +18,8 @@
 //!   parameter output to that code, so that large discrete sets (Hard Move's 256 actions)
 //!   generalise across actions described alike.
 //! - Fixed temperature alpha (0.05) by default, learned alpha with a target entropy as an
-//!   option; every other default from the paper's Table 2 ([`PasacConfig`]).
+//!   option; constant learning rates by default, linearly annealed ones as an option
+//!   ([`LrSchedule`]); every other default from the paper's Table 2 ([`PasacConfig`]).
 //! - Replay: a fixed-capacity ring buffer on flat `f32` storage (growing as it fills) with
 //!   seeded uniform sampling; terminal and truncated transitions are kept apart (truncation is
 //!   bootstrapped).
@@ -145,7 +146,7 @@ pub mod toy;
 
 pub use agent::{Agent, UpdateGradients, UpdateStats};
 pub use burn::tensor::Device;
-pub use config::{CriticInput, ParamHeads, PasacConfig};
+pub use config::{CriticInput, LrSchedule, ParamHeads, PasacConfig};
 pub use env::{
     Environment, StepOutcome, TrainError, TrainEvent, TrainOutcome, TrainSummary, evaluate, train,
 };

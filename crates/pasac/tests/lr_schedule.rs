@@ -1,0 +1,152 @@
+//! `LrSchedule::Linear`: the learning rates fall linearly over the updates.
+//!
+//! Expectations from Adam's update rule, not from a run. The step of a parameter is
+//! `lr * m_hat / (sqrt(v_hat) + eps)`, and the moments do not depend on the rate, so two agents
+//! that agree up to update `t` take steps at update `t + 1` in the ratio of their rates: the
+//! first update is the constant schedule's, a factor `f` gives `f` times its step, and a factor
+//! of 0 leaves every parameter where it was.
+
+mod common;
+
+use pasac::replay::Batch;
+use pasac::{Agent, Bound, HybridActionSpace, LrSchedule, PasacConfig};
+
+const OBS: usize = 2;
+const K: usize = 2;
+const BATCH: usize = 4;
+/// Actor outputs: one parameter and one weight per action.
+const ACT: usize = 2 * K;
+
+fn batch() -> Batch {
+    Batch {
+        size: BATCH,
+        obs: (0..BATCH * OBS).map(|i| 0.1 * i as f32 - 0.3).collect(),
+        actions: (0..BATCH * ACT)
+            .map(|i| ((i * 5) % 7) as f32 * 0.25 - 0.75)
+            .collect(),
+        rewards: vec![0.5, -1.0, 0.25, 0.0],
+        next_obs: (0..BATCH * OBS).map(|i| 0.05 * i as f32).collect(),
+        not_done: vec![1.0, 1.0, 0.0, 1.0],
+    }
+}
+
+fn agent(lr_schedule: LrSchedule) -> Agent {
+    let b = || vec![Bound::new(-1.0, 1.0)];
+    let space = HybridActionSpace::new(K, vec![], vec![b(), b()]).unwrap();
+    let config = PasacConfig {
+        hidden: vec![8],
+        lr_schedule,
+        ..Default::default()
+    };
+    Agent::new(config, OBS, space, common::device(), 5).unwrap()
+}
+
+/// Every trainable parameter (actor, twin Q, V), flattened in a fixed order.
+fn params(agent: &Agent) -> Vec<f32> {
+    fn host<const D: usize>(t: burn::tensor::Tensor<D>) -> Vec<f32> {
+        t.into_data().try_into_vec::<f32>().unwrap()
+    }
+    let n = agent.networks();
+    let mut out = Vec::new();
+    for l in n.actor.layers.iter().chain(&n.value.layers) {
+        out.extend(host(l.weight.val()));
+        out.extend(host(l.bias.val()));
+    }
+    for l in &n.critic.layers {
+        out.extend(host(l.weight.val()));
+        out.extend(host(l.bias.val()));
+    }
+    out
+}
+
+/// Parameters after each of `n` updates on the same batch and noise.
+fn trajectory(lr_schedule: LrSchedule, n: usize) -> Vec<Vec<f32>> {
+    let mut a = agent(lr_schedule);
+    let eps: Vec<f32> = (0..BATCH * ACT)
+        .map(|i| ((i * 3) % 5) as f32 * 0.4 - 0.8)
+        .collect();
+    let mut out = vec![params(&a)];
+    for _ in 0..n {
+        let (stats, _) = a.update_on_batch(&batch(), &eps).unwrap();
+        assert_eq!(stats.lr_factor, lr_schedule.factor(stats.update - 1));
+        out.push(params(&a));
+    }
+    out
+}
+
+fn step(t: &[Vec<f32>], i: usize) -> Vec<f32> {
+    t[i + 1].iter().zip(&t[i]).map(|(b, a)| b - a).collect()
+}
+
+#[test]
+fn linear_schedule_to_zero_freezes_every_network_after_its_horizon() {
+    let linear = trajectory(
+        LrSchedule::Linear {
+            updates: 2,
+            final_fraction: 0.0,
+        },
+        4,
+    );
+    let constant = trajectory(LrSchedule::Constant, 4);
+    assert_eq!(linear[1], constant[1], "the first update has the full rate");
+    assert_ne!(linear[2], linear[1], "update 2 runs at half the rate");
+    assert_eq!(linear[3], linear[2], "update 3 runs at rate 0");
+    assert_eq!(linear[4], linear[2], "and so does every later one");
+    assert_ne!(
+        constant[3], constant[2],
+        "the constant schedule keeps moving"
+    );
+}
+
+#[test]
+fn linear_schedule_scales_the_adam_step_by_its_factor() {
+    // Factor 0.25 from update 1 on (counted from 0): the second step is a quarter of the
+    // constant schedule's second step from the same point.
+    let linear = trajectory(
+        LrSchedule::Linear {
+            updates: 1,
+            final_fraction: 0.25,
+        },
+        2,
+    );
+    let constant = trajectory(LrSchedule::Constant, 2);
+    assert_eq!(linear[1], constant[1]);
+    let (sl, sc) = (step(&linear, 1), step(&constant, 1));
+    let mut moved = 0;
+    for (l, c) in sl.iter().zip(&sc) {
+        // f32 rounding of p + step: a few ulps of the parameter.
+        assert!((l - 0.25 * c).abs() <= 1e-6, "step {l} against 0.25 * {c}");
+        moved += usize::from(c.abs() > 1e-5);
+    }
+    assert!(moved > sc.len() / 2, "most parameters take a visible step");
+}
+
+#[test]
+fn bad_linear_schedules_are_rejected_by_name() {
+    for (updates, final_fraction) in [(0, 0.0), (10, -0.1), (10, 1.5), (10, f32::NAN)] {
+        let config = PasacConfig {
+            lr_schedule: LrSchedule::Linear {
+                updates,
+                final_fraction,
+            },
+            ..Default::default()
+        };
+        assert_eq!(config.validate().unwrap_err().field, "lr_schedule");
+    }
+}
+
+#[test]
+fn linear_schedule_reads_from_toml_and_the_default_is_omitted() {
+    let c: PasacConfig =
+        toml::from_str("lr_schedule = { linear = { updates = 99000, final_fraction = 0.0 } }")
+            .unwrap();
+    assert_eq!(
+        c.lr_schedule,
+        LrSchedule::Linear {
+            updates: 99_000,
+            final_fraction: 0.0
+        }
+    );
+    let json = serde_json::to_string(&PasacConfig::default()).unwrap();
+    assert!(!json.contains("lr_schedule"), "{json}");
+}
