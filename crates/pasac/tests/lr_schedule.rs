@@ -8,66 +8,19 @@
 
 mod common;
 
-use pasac::replay::Batch;
-use pasac::{Agent, Bound, HybridActionSpace, LrSchedule, PasacConfig};
-
-const OBS: usize = 2;
-const K: usize = 2;
-const BATCH: usize = 4;
-/// Actor outputs: one parameter and one weight per action.
-const ACT: usize = 2 * K;
-
-fn batch() -> Batch {
-    Batch {
-        size: BATCH,
-        obs: (0..BATCH * OBS).map(|i| 0.1 * i as f32 - 0.3).collect(),
-        actions: (0..BATCH * ACT)
-            .map(|i| ((i * 5) % 7) as f32 * 0.25 - 0.75)
-            .collect(),
-        rewards: vec![0.5, -1.0, 0.25, 0.0],
-        next_obs: (0..BATCH * OBS).map(|i| 0.05 * i as f32).collect(),
-        not_done: vec![1.0, 1.0, 0.0, 1.0],
-    }
-}
-
-fn agent(lr_schedule: LrSchedule) -> Agent {
-    let b = || vec![Bound::new(-1.0, 1.0)];
-    let space = HybridActionSpace::new(K, vec![], vec![b(), b()]).unwrap();
-    let config = PasacConfig {
-        hidden: vec![8],
-        lr_schedule,
-        ..Default::default()
-    };
-    Agent::new(config, OBS, space, common::device(), 5).unwrap()
-}
-
-/// Every trainable parameter (actor, twin Q, V), flattened in a fixed order.
-fn params(agent: &Agent) -> Vec<f32> {
-    fn host<const D: usize>(t: burn::tensor::Tensor<D>) -> Vec<f32> {
-        t.into_data().try_into_vec::<f32>().unwrap()
-    }
-    let n = agent.networks();
-    let mut out = Vec::new();
-    for l in n.actor.layers.iter().chain(&n.value.layers) {
-        out.extend(host(l.weight.val()));
-        out.extend(host(l.bias.val()));
-    }
-    for l in &n.critic.layers {
-        out.extend(host(l.weight.val()));
-        out.extend(host(l.bias.val()));
-    }
-    out
-}
+use common::small::{self, params};
+use pasac::{LrSchedule, PasacConfig};
 
 /// Parameters after each of `n` updates on the same batch and noise.
 fn trajectory(lr_schedule: LrSchedule, n: usize) -> Vec<Vec<f32>> {
-    let mut a = agent(lr_schedule);
-    let eps: Vec<f32> = (0..BATCH * ACT)
-        .map(|i| ((i * 3) % 5) as f32 * 0.4 - 0.8)
-        .collect();
+    let mut a = small::agent(PasacConfig {
+        lr_schedule,
+        ..Default::default()
+    });
+    let (batch, eps) = (small::batch(), small::eps());
     let mut out = vec![params(&a)];
     for _ in 0..n {
-        let (stats, _) = a.update_on_batch(&batch(), &eps).unwrap();
+        let (stats, _) = a.update_on_batch(&batch, &eps).unwrap();
         assert_eq!(stats.lr_factor, lr_schedule.factor(stats.update - 1));
         out.push(params(&a));
     }

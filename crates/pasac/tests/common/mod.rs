@@ -12,3 +12,74 @@ pub fn device() -> Device {
     return Device::flex();
     Device::default()
 }
+
+/// A two-action agent (one parameter each, no shared ones) on 2 observations with one hidden
+/// layer of 8, and a fixed batch and noise for it: the small setting of the optimiser tests.
+pub mod small {
+    use pasac::nets::Mlp;
+    use pasac::replay::Batch;
+    use pasac::{Agent, Bound, HybridActionSpace, PasacConfig};
+
+    pub const OBS: usize = 2;
+    pub const K: usize = 2;
+    pub const BATCH: usize = 4;
+    /// Actor outputs: one parameter and one weight per action.
+    pub const ACT: usize = 2 * K;
+
+    pub fn batch() -> Batch {
+        Batch {
+            size: BATCH,
+            obs: (0..BATCH * OBS).map(|i| 0.1 * i as f32 - 0.3).collect(),
+            actions: (0..BATCH * ACT)
+                .map(|i| ((i * 5) % 7) as f32 * 0.25 - 0.75)
+                .collect(),
+            rewards: vec![0.5, -1.0, 0.25, 0.0],
+            next_obs: (0..BATCH * OBS).map(|i| 0.05 * i as f32).collect(),
+            not_done: vec![1.0, 1.0, 0.0, 1.0],
+        }
+    }
+
+    /// The update noise used with [`batch`].
+    pub fn eps() -> Vec<f32> {
+        (0..BATCH * ACT)
+            .map(|i| ((i * 3) % 5) as f32 * 0.4 - 0.8)
+            .collect()
+    }
+
+    /// The agent, `config` with one hidden layer of 8, seed 5.
+    pub fn agent(config: PasacConfig) -> Agent {
+        let b = || vec![Bound::new(-1.0, 1.0)];
+        let space = HybridActionSpace::new(K, vec![], vec![b(), b()]).unwrap();
+        let config = PasacConfig {
+            hidden: vec![8],
+            ..config
+        };
+        Agent::new(config, OBS, space, super::device(), 5).unwrap()
+    }
+
+    fn host<const D: usize>(t: burn::tensor::Tensor<D>) -> Vec<f32> {
+        t.into_data().try_into_vec::<f32>().unwrap()
+    }
+
+    /// An MLP's parameters, flattened layer by layer, weight then bias.
+    pub fn mlp_params(m: &Mlp) -> Vec<f32> {
+        let mut out = Vec::new();
+        for l in &m.layers {
+            out.extend(host(l.weight.val()));
+            out.extend(host(l.bias.val()));
+        }
+        out
+    }
+
+    /// Every trainable parameter (actor, V, twin Q), flattened in a fixed order.
+    pub fn params(agent: &Agent) -> Vec<f32> {
+        let n = agent.networks();
+        let mut out = mlp_params(&n.actor);
+        out.extend(mlp_params(&n.value));
+        for l in &n.critic.layers {
+            out.extend(host(l.weight.val()));
+            out.extend(host(l.bias.val()));
+        }
+        out
+    }
+}
