@@ -53,9 +53,12 @@ struct Args {
     /// Hard Move's number of actuators (2^n discrete actions).
     #[arg(long, default_value_t = 4)]
     actuators: usize,
-    /// Number of training seeds (1..=S).
+    /// Number of training seeds (F..F+S-1, F from --first-seed).
     #[arg(long, default_value_t = 3)]
     seeds: u64,
+    /// The first training seed F, for fresh seeds beyond a run's 1..=S.
+    #[arg(long, default_value_t = 1)]
+    first_seed: u64,
     /// Environment steps per seed (overrides the config).
     #[arg(long)]
     steps: Option<u64>,
@@ -114,6 +117,9 @@ struct CurvePoint {
     success_rate: f64,
     /// Fraction of the greedy steps whose argmax weight was tied ([`argmax_is_tied`]).
     tied_argmax_fraction: f64,
+    /// With an averaged actor: the actor's own greedy success rate on the same episodes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    online_success_rate: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     train_episode_return: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -135,6 +141,9 @@ struct Evaluation {
 struct SeedResult {
     seed: u64,
     test: Evaluation,
+    /// With an averaged actor: the test of the actor's own greedy policy, on the same episodes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    test_online: Option<Evaluation>,
     curve: Vec<CurvePoint>,
     updates: u64,
     episodes: u64,
@@ -214,11 +223,13 @@ fn space(bench: Bench, n: usize) -> Result<HybridActionSpace, String> {
     }
 }
 
-/// Greedy episodes on `env` (the deterministic action: mean parameters, argmax weight).
+/// Greedy episodes on `env` (the deterministic action: mean parameters, argmax weight), of the
+/// averaged actor when there is one unless `online`.
 fn evaluate(
     agent: &mut Agent,
     env: &mut dyn BenchEnv,
     episodes: usize,
+    online: bool,
 ) -> Result<Evaluation, String> {
     let n = env.obs_dim();
     let (mut obs, mut next) = (vec![0.0f32; n], vec![0.0f32; n]);
@@ -229,9 +240,12 @@ fn evaluate(
         env.reset(Some(eval_seed(k)), &mut obs)
             .map_err(|e| e.to_string())?;
         loop {
-            agent
-                .act_deterministic_into(&obs, &mut action)
-                .map_err(|e| e.to_string())?;
+            if online {
+                agent.act_deterministic_online_into(&obs, &mut action)
+            } else {
+                agent.act_deterministic_into(&obs, &mut action)
+            }
+            .map_err(|e| e.to_string())?;
             steps += 1;
             tied += usize::from(argmax_is_tied(&action.weights));
             let out = env.step(&action, &mut next).map_err(|e| e.to_string())?;
@@ -297,6 +311,7 @@ fn train_on<E: BenchEnv>(
         seed,
     )
     .map_err(|e| e.to_string())?;
+    let averaged = cfg.pasac.actor_average_tau.is_some();
     let mut curve = Vec::new();
     let mut episodes = 0u64;
     let mut last_update = None;
@@ -321,12 +336,20 @@ fn train_on<E: BenchEnv>(
                 TrainEvent::StepEnd { step }
                     if cfg.eval_every > 0 && step % cfg.eval_every == 0 =>
                 {
-                    match evaluate(agent, &mut eval_env, cfg.eval_episodes) {
+                    let online = match averaged
+                        .then(|| evaluate(agent, &mut eval_env, cfg.eval_episodes, true))
+                        .transpose()
+                    {
+                        Ok(e) => e.map(|e| e.success_rate),
+                        Err(e) => return ControlFlow::Break(e),
+                    };
+                    match evaluate(agent, &mut eval_env, cfg.eval_episodes, false) {
                         Ok(e) => curve.push(CurvePoint {
                             step,
                             mean_return: e.mean_return,
                             success_rate: e.success_rate,
                             tied_argmax_fraction: e.tied_argmax_fraction,
+                            online_success_rate: online,
                             train_episode_return: (returns > 0)
                                 .then(|| return_sum / returns as f64),
                             last_update,
@@ -340,8 +363,12 @@ fn train_on<E: BenchEnv>(
                         let (success, tied) = curve
                             .last()
                             .map_or((0.0, 0.0), |c| (c.success_rate, c.tied_argmax_fraction));
+                        let online = curve
+                            .last()
+                            .and_then(|c| c.online_success_rate)
+                            .map_or(String::new(), |o| format!(", online actor {o:.2}"));
                         eprintln!(
-                            "seed {seed} step {step}: success {success:.2} (alpha {alpha:.4}, entropy {entropy:.1}, tied argmax {tied:.2})"
+                            "seed {seed} step {step}: success {success:.2} (alpha {alpha:.4}, entropy {entropy:.1}, tied argmax {tied:.2}{online})"
                         );
                     } else {
                         eprintln!(
@@ -359,10 +386,14 @@ fn train_on<E: BenchEnv>(
     if let Some(e) = outcome.stopped {
         return Err(e);
     }
-    let test = evaluate(&mut agent, &mut eval_env, cfg.test_episodes)?;
+    let test_online = averaged
+        .then(|| evaluate(&mut agent, &mut eval_env, cfg.test_episodes, true))
+        .transpose()?;
+    let test = evaluate(&mut agent, &mut eval_env, cfg.test_episodes, false)?;
     Ok(SeedResult {
         seed,
         test,
+        test_online,
         curve,
         updates: agent.updates(),
         episodes,
@@ -420,6 +451,9 @@ struct Output<'a> {
     seeds: &'a [SeedResult],
     test_return: OverSeeds,
     test_success_rate: Option<OverSeeds>,
+    /// With an averaged actor: the actor's own greedy test success over seeds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    test_online_success_rate: Option<OverSeeds>,
     published: Vec<published::Published>,
     command: String,
 }
@@ -450,7 +484,21 @@ fn run(args: &Args) -> Result<bool, String> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results/hybrid").join(&name));
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let seeds: Vec<u64> = (1..=args.seeds).collect();
+    let last = args
+        .first_seed
+        .checked_add(args.seeds - 1)
+        .ok_or("--first-seed + --seeds overflows")?;
+    let seeds: Vec<u64> = (args.first_seed..=last).collect();
+    if let pasac::LrSchedule::Linear { updates, .. } = cfg.pasac.lr_schedule {
+        let run = cfg.steps.saturating_sub(cfg.pasac.learning_starts as u64)
+            * cfg.pasac.gradient_steps as u64;
+        // A config's horizon is for its own step count; --steps does not rescale it.
+        if updates.abs_diff(run) > run / 100 {
+            eprintln!(
+                "note: the learning rates anneal over {updates} updates; this run makes about {run}"
+            );
+        }
+    }
     let mut results: Vec<Option<Result<SeedResult, String>>> =
         (0..seeds.len()).map(|_| None).collect();
     let start = Instant::now();
@@ -480,6 +528,11 @@ fn run(args: &Args) -> Result<bool, String> {
         seeds: &results,
         test_return: over_seeds(&returns),
         test_success_rate: (bench == Bench::HardMove).then(|| over_seeds(&successes)),
+        test_online_success_rate: results
+            .iter()
+            .map(|r| r.test_online.map(|t| t.success_rate))
+            .collect::<Option<Vec<f64>>>()
+            .map(|v| over_seeds(&v)),
         published,
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };

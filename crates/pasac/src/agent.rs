@@ -180,6 +180,7 @@ impl Agent {
             actor_dim(config.param_heads, &action_space),
             critic_act_dim,
             &config.hidden,
+            config.actor_average_tau.is_some(),
             &mut init_rng,
             &device,
         );
@@ -299,12 +300,12 @@ impl Agent {
         &self.buffer
     }
 
-    /// The networks (actor, twin Q, V, target V).
+    /// The networks (actor, twin Q, V, target V, and the averaged actor when configured).
     pub fn networks(&self) -> &Networks {
         &self.nets
     }
 
-    /// Replaces all four networks, e.g. with weights from another implementation, and restarts
+    /// Replaces all the networks, e.g. with weights from another implementation, and restarts
     /// the three optimisers (zero moments, step 0); counters, temperature and replay stay.
     ///
     /// # Errors
@@ -351,13 +352,19 @@ impl Agent {
     }
 
     /// Runs the actor on one observation; leaves `[mean | raw log std]` in `self.head`.
-    fn actor_head(&mut self, obs: &[f32]) -> Result<(), DataError> {
+    /// The actor's head for `obs` into `self.head`; `greedy` reads the averaged actor when
+    /// there is one.
+    fn actor_head(&mut self, obs: &[f32], greedy: bool) -> Result<(), DataError> {
         self.check_obs(obs)?;
         let x = Tensor::<2>::from_data(
             TensorData::new(obs.to_vec(), [1, self.obs_dim]),
             &self.device,
         );
-        let out = self.nets.actor.forward(x);
+        let actor = match &self.nets.actor_average {
+            Some(avg) if greedy => avg,
+            _ => &self.nets.actor,
+        };
+        let out = actor.forward(x);
         let out = match &self.coded_heads {
             Some(h) => h.expand(out),
             None => out,
@@ -391,7 +398,7 @@ impl Agent {
                 *u = self.act_rng.random_range(-1.0..=1.0);
             }
         } else {
-            self.actor_head(obs)?;
+            self.actor_head(obs, false)?;
             let d = self.act_dim;
             let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
             for i in 0..d {
@@ -403,7 +410,9 @@ impl Agent {
         self.space.decode_into(&self.unit, action)
     }
 
-    /// The deterministic policy for `obs`: `tanh(mean)`, discrete action the argmax weight.
+    /// The deterministic policy for `obs`: `tanh(mean)`, discrete action the argmax weight; the
+    /// mean is the averaged actor's when
+    /// [`actor_average_tau`](PasacConfig::actor_average_tau) is set.
     ///
     /// # Errors
     /// As [`act`](Self::act).
@@ -422,7 +431,25 @@ impl Agent {
         obs: &[f32],
         action: &mut HybridAction,
     ) -> Result<(), DataError> {
-        self.actor_head(obs)?;
+        self.actor_head(obs, true)?;
+        for i in 0..self.act_dim {
+            self.unit[i] = self.head[i].tanh();
+        }
+        self.space.decode_into(&self.unit, action)
+    }
+
+    /// The actor's own deterministic action for `obs`, ignoring the averaged actor (the same as
+    /// [`act_deterministic_into`](Self::act_deterministic_into) when there is none): what the
+    /// greedy policy would be without the average, for paired comparisons on one training run.
+    ///
+    /// # Errors
+    /// As [`act`](Self::act).
+    pub fn act_deterministic_online_into(
+        &mut self,
+        obs: &[f32],
+        action: &mut HybridAction,
+    ) -> Result<(), DataError> {
+        self.actor_head(obs, false)?;
         for i in 0..self.act_dim {
             self.unit[i] = self.head[i].tanh();
         }
@@ -709,6 +736,12 @@ impl Agent {
             l.bias = Param::initialized(l.bias.id, nb);
         }
         self.polyak();
+        if let (Some(avg), Some(tau)) = (
+            self.nets.actor_average.as_mut(),
+            self.config.actor_average_tau,
+        ) {
+            avg.polyak_towards(&self.nets.actor, tau);
+        }
 
         // Temperature (scalar Adam on the host).
         let mean_logp = s[3];
@@ -800,12 +833,7 @@ impl Agent {
             .all(|slot| self.adam_value.host_param(slot).is_some());
         if !host {
             let (target, source) = (&mut self.nets.value_target, &self.nets.value);
-            for (t, s) in target.layers.iter_mut().zip(&source.layers) {
-                let w = t.weight.val().mul_scalar(1.0 - tau) + s.weight.val().mul_scalar(tau);
-                let b = t.bias.val().mul_scalar(1.0 - tau) + s.bias.val().mul_scalar(tau);
-                t.weight = Param::initialized(t.weight.id, w);
-                t.bias = Param::initialized(t.bias.id, b);
-            }
+            target.polyak_towards(source, tau);
             return;
         }
         if self.target_host.is_empty() {

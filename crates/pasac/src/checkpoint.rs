@@ -10,7 +10,7 @@
 //! | 8 | networks length `N` (`u64`) |
 //! | 8 | optimiser length `P` (`u64`, 0 when absent) |
 //! | `H` | JSON header: crate version, config, observation width, action space, seed, counters, temperature |
-//! | `N` | burn record (burnpack) of [`Networks`](crate::nets::Networks): actor, twin Q, V, target V |
+//! | `N` | burn record (burnpack) of [`Networks`](crate::nets::Networks): actor, twin Q, V, target V, averaged actor if any |
 //! | `P` | Adam moments, `f32`, actor then critic then value, each tensor's first then second moment |
 //! | 8 | FNV-1a 64 checksum of everything before it |
 //!
@@ -257,6 +257,7 @@ impl Agent {
             actor_dim,
             critic_act_dim,
             &header.config.hidden,
+            header.config.actor_average_tau.is_some(),
         )
         .filter(|&c| c.checked_mul(4).is_some_and(|bytes| bytes <= n))
         .ok_or_else(|| {

@@ -105,6 +105,15 @@ pub struct PasacConfig {
     /// default. The temperature's rate [`alpha_lr`](Self::alpha_lr) is never scheduled.
     #[serde(skip_serializing_if = "LrSchedule::is_default")]
     pub lr_schedule: LrSchedule,
+    /// Keep a Polyak average of the actor, `average <- tau * actor + (1 - tau) * average` after
+    /// every update (starting from the initial actor), and act greedily
+    /// ([`act_deterministic`](crate::Agent::act_deterministic), the policy evaluated and tested)
+    /// with it; exploration and the updates use the actor itself. `None` (default): the greedy
+    /// policy is the actor's. The average smooths the update-to-update swings of the argmax
+    /// over many discrete actions, as averaging iterates (Polyak and Juditsky 1992) smooths SGD.
+    /// Omitted from serialised configs while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actor_average_tau: Option<f32>,
 }
 
 /// How the learning rates [`actor_lr`](PasacConfig::actor_lr) and
@@ -257,6 +266,7 @@ impl Default for PasacConfig {
             straight_through_temperature: 1.0,
             param_heads: ParamHeads::PerAction,
             lr_schedule: LrSchedule::Constant,
+            actor_average_tau: None,
         }
     }
 }
@@ -366,6 +376,15 @@ impl PasacConfig {
                 return Err(err(
                     "lr_schedule",
                     format!("linear: final_fraction must be in [0, 1], got {final_fraction}"),
+                ));
+            }
+        }
+        if let Some(tau) = self.actor_average_tau {
+            finite("actor_average_tau", tau)?;
+            if !(tau > 0.0 && tau <= 1.0) {
+                return Err(err(
+                    "actor_average_tau",
+                    format!("must be in (0, 1], got {tau}"),
                 ));
             }
         }

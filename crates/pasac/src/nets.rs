@@ -69,6 +69,30 @@ impl Mlp {
         Self { layers }
     }
 
+    /// A copy with fresh parameter ids (a target or an average starts as one).
+    pub fn copy(&self) -> Self {
+        Self {
+            layers: self
+                .layers
+                .iter()
+                .map(|l| Dense {
+                    weight: Param::from_tensor(l.weight.val()),
+                    bias: Param::from_tensor(l.bias.val()),
+                })
+                .collect(),
+        }
+    }
+
+    /// `self <- tau * source + (1 - tau) * self`, parameter by parameter (ids kept).
+    pub fn polyak_towards(&mut self, source: &Mlp, tau: f32) {
+        for (t, s) in self.layers.iter_mut().zip(&source.layers) {
+            let w = t.weight.val().mul_scalar(1.0 - tau) + s.weight.val().mul_scalar(tau);
+            let b = t.bias.val().mul_scalar(1.0 - tau) + s.bias.val().mul_scalar(tau);
+            t.weight = Param::initialized(t.weight.id, w);
+            t.bias = Param::initialized(t.bias.id, b);
+        }
+    }
+
     /// The layer tensors as they are (plain device, no gradient).
     pub fn tensors(&self) -> Vec<LayerTensors<2, 1>> {
         self.layers
@@ -199,6 +223,9 @@ pub struct Networks {
     pub value: Mlp,
     /// Target V, a Polyak average of V.
     pub value_target: Mlp,
+    /// A Polyak average of the actor, the network of the greedy policy, when
+    /// [`PasacConfig::actor_average_tau`](crate::PasacConfig::actor_average_tau) is set.
+    pub actor_average: Option<Mlp>,
 }
 
 impl Networks {
@@ -207,33 +234,28 @@ impl Networks {
     /// [`ParamHeads::Coded`](crate::ParamHeads::Coded) ties them) and critics taking
     /// `critic_act_dim` action inputs (the actor output width, unless
     /// [`CriticInput::ExecutedCode`](crate::CriticInput::ExecutedCode) narrows them); the target
-    /// V starts as a copy of V (Algorithm 1: `psi_hat <- psi`).
+    /// V starts as a copy of V (Algorithm 1: `psi_hat <- psi`), and the averaged actor, when
+    /// `actor_average` asks for one, as a copy of the actor.
     pub fn new(
         obs_dim: usize,
         actor_dim: usize,
         critic_act_dim: usize,
         hidden: &[usize],
+        actor_average: bool,
         rng: &mut StdRng,
         device: &Device,
     ) -> Self {
         let actor = Mlp::new(obs_dim, hidden, 2 * actor_dim, rng, device);
         let critic = TwinQ::new(obs_dim + critic_act_dim, hidden, rng, device);
         let value = Mlp::new(obs_dim, hidden, 1, rng, device);
-        let value_target = Mlp {
-            layers: value
-                .layers
-                .iter()
-                .map(|l| Dense {
-                    weight: Param::from_tensor(l.weight.val()),
-                    bias: Param::from_tensor(l.bias.val()),
-                })
-                .collect(),
-        };
+        let value_target = value.copy();
+        let actor_average = actor_average.then(|| actor.copy());
         let mut nets = Self {
             actor,
             critic,
             value,
             value_target,
+            actor_average,
         };
         nets.renumber();
         nets
@@ -247,6 +269,7 @@ impl Networks {
         actor_dim: usize,
         critic_act_dim: usize,
         hidden: &[usize],
+        actor_average: bool,
     ) -> Option<usize> {
         fn mlp(d_in: usize, hidden: &[usize], d_out: usize) -> Option<usize> {
             let mut dims = vec![d_in];
@@ -259,7 +282,11 @@ impl Networks {
         let actor = mlp(obs_dim, hidden, actor_dim.checked_mul(2)?)?;
         let critic = mlp(obs_dim.checked_add(critic_act_dim)?, hidden, 1)?.checked_mul(2)?;
         let value = mlp(obs_dim, hidden, 1)?.checked_mul(2)?; // V and its target
-        actor.checked_add(critic)?.checked_add(value)
+        let average = if actor_average { actor } else { 0 };
+        actor
+            .checked_add(critic)?
+            .checked_add(value)?
+            .checked_add(average)
     }
 
     /// The shape of every parameter tensor, network by network, layer by layer, weight then bias.
@@ -275,7 +302,10 @@ impl Networks {
             out.push(w.dims().to_vec());
             out.push(b.dims().to_vec());
         }
-        for m in [&self.value, &self.value_target] {
+        for m in [&self.value, &self.value_target]
+            .into_iter()
+            .chain(&self.actor_average)
+        {
             for (w, b) in m.tensors() {
                 out.push(w.dims().to_vec());
                 out.push(b.dims().to_vec());
@@ -309,6 +339,9 @@ impl Networks {
         if !mlp_ok(&self.value_target) {
             return Some("target value");
         }
+        if self.actor_average.as_ref().is_some_and(|m| !mlp_ok(m)) {
+            return Some("averaged actor");
+        }
         None
     }
 
@@ -330,7 +363,12 @@ impl Networks {
             set(&mut l.weight, &mut next);
             set(&mut l.bias, &mut next);
         }
-        for mlp in [&mut self.value, &mut self.value_target] {
+        // The averaged actor last, so that networks without one keep the ids they had before
+        // it existed.
+        for mlp in [&mut self.value, &mut self.value_target]
+            .into_iter()
+            .chain(&mut self.actor_average)
+        {
             for l in &mut mlp.layers {
                 set(&mut l.weight, &mut next);
                 set(&mut l.bias, &mut next);
@@ -348,7 +386,7 @@ mod tests {
     fn param_count_is_what_new_allocates() {
         let device = crate::backend::device("default").expect("a CPU backend");
         let mut rng = StdRng::seed_from_u64(0);
-        let nets = Networks::new(3, 5, 5, &[7, 4], &mut rng, &device);
+        let nets = Networks::new(3, 5, 5, &[7, 4], false, &mut rng, &device);
         let allocated: usize = nets
             .actor
             .tensors()
@@ -365,14 +403,21 @@ mod tests {
             .sum();
         // By hand: actor 3*7+7 + 7*4+4 + 4*10+10 = 110; one Q 8*7+7 + 7*4+4 + 4+1 = 100;
         // one V 3*7+7 + 7*4+4 + 4+1 = 65. 110 + 2*100 + 2*65 = 440.
-        assert_eq!(Networks::param_count(3, 5, 5, &[7, 4]), Some(440));
+        assert_eq!(Networks::param_count(3, 5, 5, &[7, 4], false), Some(440));
         assert_eq!(allocated, 440);
-        assert_eq!(Networks::param_count(3, 5, 5, &[usize::MAX]), None);
+        assert_eq!(Networks::param_count(3, 5, 5, &[usize::MAX], false), None);
         // A critic on 2 action inputs instead of 5: 3 fewer first-layer rows of 7, twice.
         assert_eq!(
-            Networks::param_count(3, 5, 2, &[7, 4]),
+            Networks::param_count(3, 5, 2, &[7, 4], false),
             Some(440 - 2 * 3 * 7)
         );
+        // An averaged actor adds one actor's 110.
+        assert_eq!(
+            Networks::param_count(3, 5, 5, &[7, 4], true),
+            Some(440 + 110)
+        );
+        let averaged = Networks::new(3, 5, 5, &[7, 4], true, &mut rng, &device);
+        assert_eq!(averaged.shapes().len(), nets.shapes().len() + 6);
         assert_eq!(nets.first_non_finite(), None);
     }
 }

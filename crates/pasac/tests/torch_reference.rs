@@ -139,6 +139,7 @@ fn networks(c: &Config, w: &Weights) -> Networks {
         },
         value: mlp(&w.value, &dims(c, 1)),
         value_target: mlp(&w.value_target, &dims(c, 1)),
+        actor_average: None,
     }
 }
 
