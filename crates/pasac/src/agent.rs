@@ -431,11 +431,7 @@ impl Agent {
         obs: &[f32],
         action: &mut HybridAction,
     ) -> Result<(), DataError> {
-        self.actor_head(obs, true)?;
-        for i in 0..self.act_dim {
-            self.unit[i] = self.head[i].tanh();
-        }
-        self.space.decode_into(&self.unit, action)
+        self.greedy_into(obs, action, true)
     }
 
     /// The actor's own deterministic action for `obs`, ignoring the averaged actor (the same as
@@ -449,7 +445,18 @@ impl Agent {
         obs: &[f32],
         action: &mut HybridAction,
     ) -> Result<(), DataError> {
-        self.actor_head(obs, false)?;
+        self.greedy_into(obs, action, false)
+    }
+
+    /// `tanh(mean)` decoded into `action`, from the averaged actor when `averaged` and there
+    /// is one.
+    fn greedy_into(
+        &mut self,
+        obs: &[f32],
+        action: &mut HybridAction,
+        averaged: bool,
+    ) -> Result<(), DataError> {
+        self.actor_head(obs, averaged)?;
         for i in 0..self.act_dim {
             self.unit[i] = self.head[i].tanh();
         }
