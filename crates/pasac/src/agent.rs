@@ -44,9 +44,12 @@ pub struct UpdateStats {
     pub v_mean: f32,
     /// The temperature used in this step.
     pub alpha: f32,
-    /// The factor [`LrSchedule::factor`](crate::LrSchedule::factor) put on the actor and critic
-    /// learning rates in this step (1 under the default constant schedule).
+    /// The factor [`LrSchedule::factor`](crate::LrSchedule::factor) put on the actor's learning
+    /// rate in this step (1 under the default constant schedule).
     pub lr_factor: f32,
+    /// The factor put on the Q and V networks' learning rate in this step: `lr_factor` unless
+    /// [`PasacConfig::critic_lr_schedule`](crate::PasacConfig::critic_lr_schedule) is set.
+    pub critic_lr_factor: f32,
 }
 
 /// The gradient of every trainable parameter tensor in one update, as
@@ -760,7 +763,11 @@ impl Agent {
             }
         };
         let f = self.config.lr_schedule.factor(self.updates);
-        let (alr, clr) = (self.config.actor_lr * f, self.config.critic_lr * f);
+        let cf = self
+            .config
+            .critic_lr_schedule
+            .map_or(f, |s| s.factor(self.updates));
+        let (alr, clr) = (self.config.actor_lr * f, self.config.critic_lr * cf);
         self.adam_actor.begin_step();
         for (i, (l, (w, b))) in self.nets.actor.layers.iter_mut().zip(&actor_p).enumerate() {
             let gw = w.grad_remove(&mut grads).expect("actor weight grad");
@@ -837,6 +844,7 @@ impl Agent {
             v_mean: s[6],
             alpha,
             lr_factor: f,
+            critic_lr_factor: cf,
         };
         Ok((stats, captured))
     }

@@ -100,11 +100,20 @@ pub struct PasacConfig {
     /// default.
     #[serde(skip_serializing_if = "ParamHeads::is_default")]
     pub param_heads: ParamHeads,
-    /// How the actor, critic and V learning rates change over the updates. Default
-    /// [`LrSchedule::Constant`] (the paper's); omitted from serialised configs while it is the
-    /// default. The temperature's rate [`alpha_lr`](Self::alpha_lr) is never scheduled.
+    /// How the actor's learning rate, and unless
+    /// [`critic_lr_schedule`](Self::critic_lr_schedule) says otherwise the Q and V networks'
+    /// rate, change over the updates. Default [`LrSchedule::Constant`] (the paper's); omitted
+    /// from serialised configs while it is the default. The temperature's rate
+    /// [`alpha_lr`](Self::alpha_lr) is never scheduled.
     #[serde(skip_serializing_if = "LrSchedule::is_default")]
     pub lr_schedule: LrSchedule,
+    /// A schedule of the Q and V networks' rate of their own. `None` (default): they follow
+    /// [`lr_schedule`](Self::lr_schedule) with the actor. `Some(LrSchedule::Constant)` under a
+    /// linear `lr_schedule` anneals the actor only (which keeps the critics learning late; on
+    /// Hard Move with 256 actions that made late collapses more common, not less). Omitted from
+    /// serialised configs while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub critic_lr_schedule: Option<LrSchedule>,
     /// Keep a Polyak average of the actor, `average <- tau * actor + (1 - tau) * average` after
     /// every update (starting from the initial actor), and act greedily
     /// ([`act_deterministic`](crate::Agent::act_deterministic), the policy evaluated and tested)
@@ -153,6 +162,25 @@ pub enum LrSchedule {
 impl LrSchedule {
     fn is_default(&self) -> bool {
         *self == Self::default()
+    }
+
+    fn validate(&self, field: &'static str) -> Result<(), ConfigError> {
+        if let Self::Linear {
+            updates,
+            final_fraction,
+        } = *self
+        {
+            if updates == 0 {
+                return Err(err(field, "linear: updates must be at least 1"));
+            }
+            if !(0.0..=1.0).contains(&final_fraction) {
+                return Err(err(
+                    field,
+                    format!("linear: final_fraction must be in [0, 1], got {final_fraction}"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The factor on the configured rates at update `update` (counted from 0).
@@ -278,6 +306,7 @@ impl Default for PasacConfig {
             straight_through_temperature: 1.0,
             param_heads: ParamHeads::PerAction,
             lr_schedule: LrSchedule::Constant,
+            critic_lr_schedule: None,
             actor_average_tau: None,
             critics: 2,
         }
@@ -377,20 +406,9 @@ impl PasacConfig {
             "straight_through_temperature",
             self.straight_through_temperature,
         )?;
-        if let LrSchedule::Linear {
-            updates,
-            final_fraction,
-        } = self.lr_schedule
-        {
-            if updates == 0 {
-                return Err(err("lr_schedule", "linear: updates must be at least 1"));
-            }
-            if !(0.0..=1.0).contains(&final_fraction) {
-                return Err(err(
-                    "lr_schedule",
-                    format!("linear: final_fraction must be in [0, 1], got {final_fraction}"),
-                ));
-            }
+        self.lr_schedule.validate("lr_schedule")?;
+        if let Some(s) = self.critic_lr_schedule {
+            s.validate("critic_lr_schedule")?;
         }
         if self.critics < 2 {
             return Err(err(

@@ -19,9 +19,10 @@
 //!   generalise across actions described alike.
 //! - Fixed temperature alpha (0.05) by default, learned alpha with a target entropy as an
 //!   option; constant learning rates by default, linearly annealed ones as an option
-//!   ([`LrSchedule`]); optionally a Polyak average of the actor as the greedy policy
-//!   ([`PasacConfig::actor_average_tau`]); every other default from the paper's Table 2
-//!   ([`PasacConfig`]).
+//!   ([`LrSchedule`], for the critics on a schedule of their own if wanted:
+//!   [`PasacConfig::critic_lr_schedule`]); optionally a Polyak average of the actor as the
+//!   greedy policy ([`PasacConfig::actor_average_tau`]); every other default from the paper's
+//!   Table 2 ([`PasacConfig`]).
 //! - Replay: a fixed-capacity ring buffer on flat `f32` storage (growing as it fills) with
 //!   seeded uniform sampling; terminal and truncated transitions are kept apart (truncation is
 //!   bootstrapped).

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::small::{self, params};
+use common::small::{self, params, split_params};
 use pasac::{LrSchedule, PasacConfig};
 
 /// Parameters after each of `n` updates on the same batch and noise.
@@ -72,6 +72,58 @@ fn linear_schedule_scales_the_adam_step_by_its_factor() {
         moved += usize::from(c.abs() > 1e-5);
     }
     assert!(moved > sc.len() / 2, "most parameters take a visible step");
+}
+
+#[test]
+fn a_constant_critic_schedule_anneals_the_actor_only() {
+    // The actor's rate is half at update 1 and 0 from update 2 on (counted from 0); the
+    // critics' stays full, so from the third update on the actor is frozen while Q and V keep
+    // taking steps.
+    let mut a = small::agent(PasacConfig {
+        lr_schedule: LrSchedule::Linear {
+            updates: 2,
+            final_fraction: 0.0,
+        },
+        critic_lr_schedule: Some(LrSchedule::Constant),
+        ..Default::default()
+    });
+    let (batch, eps) = (small::batch(), small::eps());
+    let mut seen = vec![split_params(&a)];
+    for _ in 0..4 {
+        let (stats, _) = a.update_on_batch(&batch, &eps).unwrap();
+        assert_eq!(stats.critic_lr_factor, 1.0);
+        assert_eq!(
+            stats.lr_factor,
+            [1.0, 0.5, 0.0, 0.0][stats.update as usize - 1]
+        );
+        seen.push(split_params(&a));
+    }
+    assert_ne!(seen[2].0, seen[1].0, "the actor moves at half its rate");
+    assert_eq!(seen[3].0, seen[2].0, "then stops");
+    assert_eq!(seen[4].0, seen[2].0);
+    for i in 2..4 {
+        assert_ne!(
+            seen[i + 1].1,
+            seen[i].1,
+            "the critics still move at update {i}"
+        );
+    }
+}
+
+#[test]
+fn bad_critic_schedules_are_rejected_by_their_own_name() {
+    let config = PasacConfig {
+        critic_lr_schedule: Some(LrSchedule::Linear {
+            updates: 0,
+            final_fraction: 0.0,
+        }),
+        ..Default::default()
+    };
+    assert_eq!(config.validate().unwrap_err().field, "critic_lr_schedule");
+    let c: PasacConfig = toml::from_str(r#"critic_lr_schedule = "constant""#).unwrap();
+    assert_eq!(c.critic_lr_schedule, Some(LrSchedule::Constant));
+    let json = serde_json::to_string(&PasacConfig::default()).unwrap();
+    assert!(!json.contains("critic_lr_schedule"), "{json}");
 }
 
 #[test]

@@ -71,15 +71,21 @@ pub mod small {
         out
     }
 
-    /// Every trainable parameter (actor, V, twin Q), flattened in a fixed order.
+    /// Every trainable parameter (actor, V, Q ensemble), flattened in a fixed order.
     pub fn params(agent: &Agent) -> Vec<f32> {
-        let n = agent.networks();
-        let mut out = mlp_params(&n.actor);
-        out.extend(mlp_params(&n.value));
-        for l in &n.critic.layers {
-            out.extend(host(l.weight.val()));
-            out.extend(host(l.bias.val()));
-        }
+        let (mut out, critics) = split_params(agent);
+        out.extend(critics);
         out
+    }
+
+    /// The actor's parameters, and the V and Q networks' (the ones `critic_lr` drives).
+    pub fn split_params(agent: &Agent) -> (Vec<f32>, Vec<f32>) {
+        let n = agent.networks();
+        let mut critics = mlp_params(&n.value);
+        for l in &n.critic.layers {
+            critics.extend(host(l.weight.val()));
+            critics.extend(host(l.bias.val()));
+        }
+        (mlp_params(&n.actor), critics)
     }
 }
