@@ -5,7 +5,9 @@
 //! is visible; and the same at K = 16 and 256 with the executed-action critic
 //! (`critic_input = "executed"`, `configs/hybrid/hard-move-executed.toml`), and at K = 16, 256
 //! and 1024 with the compact critic and tied parameter outputs (`critic_input =
-//! "executed-code"`, `param_heads = "coded"`, `configs/hybrid/hard-move-code-tied.toml`).
+//! "executed-code"`, `param_heads = "coded"`, `configs/hybrid/hard-move-code-tied.toml`), and
+//! at K = 16 and 256 with that pair and ten soft Q networks instead of two (`critics = 10`,
+//! `configs/hybrid/hard-move-code-tied-h0-anneal-q10.toml`'s networks).
 //!
 //! `cargo bench --bench hybrid`
 
@@ -74,11 +76,12 @@ fn train_steps<E: Environment>(agent: &mut Agent, env: &mut E, steps: u64) {
 fn agent(
     space: HybridActionSpace,
     obs: usize,
-    (critic_input, param_heads): (CriticInput, ParamHeads),
+    (critic_input, param_heads, critics): (CriticInput, ParamHeads, usize),
 ) -> Agent {
     let config = PasacConfig {
         critic_input,
         param_heads,
+        critics,
         learning_starts: 200,
         hidden: vec![64, 64],
         batch_size: 128,
@@ -94,9 +97,11 @@ fn training(c: &mut Criterion) {
     let mut g = c.benchmark_group("hybrid_train");
     g.sample_size(10).measurement_time(Duration::from_secs(8));
     const STEPS: u64 = 100;
-    const PAPER: (CriticInput, ParamHeads) = (CriticInput::Weights, ParamHeads::PerAction);
-    const EXECUTED: (CriticInput, ParamHeads) = (CriticInput::Executed, ParamHeads::PerAction);
-    const CODE_TIED: (CriticInput, ParamHeads) = (CriticInput::ExecutedCode, ParamHeads::Coded);
+    type Nets = (CriticInput, ParamHeads, usize);
+    const PAPER: Nets = (CriticInput::Weights, ParamHeads::PerAction, 2);
+    const EXECUTED: Nets = (CriticInput::Executed, ParamHeads::PerAction, 2);
+    const CODE_TIED: Nets = (CriticInput::ExecutedCode, ParamHeads::Coded, 2);
+    const CODE_TIED_Q10: Nets = (CriticInput::ExecutedCode, ParamHeads::Coded, 10);
     g.throughput(Throughput::Elements(STEPS));
     {
         let mut env = PlatformEnv::new(1, Some(200));
@@ -110,7 +115,8 @@ fn training(c: &mut Criterion) {
         .map(|n| ("hard_move_k", n, PAPER))
         .into_iter()
         .chain([4usize, 8].map(|n| ("hard_move_executed_k", n, EXECUTED)))
-        .chain([4usize, 8, 10].map(|n| ("hard_move_code_tied_k", n, CODE_TIED)));
+        .chain([4usize, 8, 10].map(|n| ("hard_move_code_tied_k", n, CODE_TIED)))
+        .chain([4usize, 8].map(|n| ("hard_move_code_tied_q10_k", n, CODE_TIED_Q10)));
     for (name, n, input) in runs {
         let mut env = HardMoveEnv::new(n, 1).unwrap();
         let mut a = agent(hard_move_space(n).unwrap(), 4, input);
