@@ -11,8 +11,8 @@
 //! A run writes `results.json` (config, every seed's curve and test result, the mean over seeds
 //! with a t-interval, the published numbers), `table.md` and `learning_curve.png` into `--out`
 //! (default `results/hybrid/<env>`), and its wall times into `timings.json`. `--config` takes a
-//! TOML [`BenchConfig`] (default `configs/hybrid/<env>.toml`). `--replay FILE` replays a
-//! recording in the reference format through the port and prints, last,
+//! TOML [`BenchConfig`] (default: the setting's best measured config, per n for Hard Move).
+//! `--replay FILE` replays a recording in the reference format through the port and prints, last,
 //! `max_abs_error=<value> steps=<count>`; it exits 1 above the benchmark's tolerance or on any
 //! mismatch of sub-steps, terminal or success flags.
 
@@ -62,7 +62,8 @@ struct Args {
     /// Environment steps per seed (overrides the config).
     #[arg(long)]
     steps: Option<u64>,
-    /// A TOML BenchConfig (default configs/hybrid/<env>.toml).
+    /// A TOML BenchConfig (default: the setting's best measured, configs/hybrid/platform.toml,
+    /// hard-move-code-tied-h0-anneal-q10-50k.toml at n = 8, hard-move.toml at other n).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Output directory (default results/hybrid/<env>).
@@ -441,14 +442,25 @@ fn train_on<E: BenchEnv>(
     })
 }
 
+/// The committed config a run uses without `--config`: each benchmark setting's best measured
+/// (RESULTS.md, "Hybrid-action benchmarks"). Hard Move's is chosen per n because no config was
+/// best at both measured n: `hard-move.toml` 0.933 at n = 4 (the thirteenth 0.540 there), the
+/// thirteenth 0.996 at n = 8 (`hard-move.toml` 0.070 there). n = 6 and 10 have no measured
+/// winner and keep `hard-move.toml`.
+fn default_config_path(bench: Bench, actuators: usize) -> &'static str {
+    match (bench, actuators) {
+        (Bench::Platform, _) => "configs/hybrid/platform.toml",
+        (Bench::HardMove, 8) => "configs/hybrid/hard-move-code-tied-h0-anneal-q10-50k.toml",
+        (Bench::HardMove, _) => "configs/hybrid/hard-move.toml",
+    }
+}
+
 fn read_config(
     bench: Bench,
+    actuators: usize,
     path: Option<&Path>,
 ) -> Result<(BenchConfig, Option<PathBuf>), String> {
-    let default = PathBuf::from(match bench {
-        Bench::Platform => "configs/hybrid/platform.toml",
-        Bench::HardMove => "configs/hybrid/hard-move.toml",
-    });
+    let default = PathBuf::from(default_config_path(bench, actuators));
     let path = path
         .map(Path::to_path_buf)
         .or(default.exists().then_some(default));
@@ -505,7 +517,7 @@ fn run(args: &Args) -> Result<bool, String> {
     let bench = args
         .env
         .ok_or("give --env platform|hard-move, or --replay FILE")?;
-    let (mut cfg, cfg_path) = read_config(bench, args.config.as_deref())?;
+    let (mut cfg, cfg_path) = read_config(bench, args.actuators, args.config.as_deref())?;
     if let Some(s) = args.steps {
         cfg.steps = s;
     }
@@ -630,5 +642,59 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every committed hybrid config parses, validates and names a positive budget, so the
+    /// commands RESULTS.md gives for each of them keep running.
+    #[test]
+    fn every_committed_hybrid_config_parses_and_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/hybrid");
+        let mut count = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            let cfg: BenchConfig =
+                toml::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            cfg.pasac
+                .validate()
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(cfg.steps > 0 && cfg.test_episodes > 0, "{}", path.display());
+            count += 1;
+        }
+        assert!(count >= 14, "found {count} configs in {}", dir.display());
+    }
+
+    /// The defaults are the measured winners (RESULTS.md): at n = 8 the thirteenth config, whose
+    /// distinguishing readings are a 50,000-step budget and ten critics; elsewhere
+    /// `hard-move.toml`, 100,000 steps (3e5 with `--steps`), with the default two critics.
+    #[test]
+    fn hard_move_default_config_is_chosen_per_n() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let load = |n| {
+            let p = root.join(default_config_path(Bench::HardMove, n));
+            read_config(Bench::HardMove, n, Some(p.as_path()))
+                .unwrap()
+                .0
+        };
+        let n8 = load(8);
+        assert_eq!(n8.steps, 50_000);
+        assert_eq!(n8.pasac.critics, 10);
+        for n in [4, 6, 10] {
+            let cfg = load(n);
+            assert_eq!(cfg.steps, 100_000, "n = {n}");
+            assert_eq!(cfg.pasac.critics, 2, "n = {n}");
+        }
+        assert_eq!(
+            default_config_path(Bench::Platform, 8),
+            "configs/hybrid/platform.toml"
+        );
     }
 }
