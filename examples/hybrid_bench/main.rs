@@ -62,8 +62,9 @@ struct Args {
     /// Environment steps per seed (overrides the config).
     #[arg(long)]
     steps: Option<u64>,
-    /// A TOML BenchConfig (default: the setting's best measured, configs/hybrid/platform.toml,
-    /// hard-move-code-tied-h0-anneal-q10-50k.toml at n = 8, hard-move.toml at other n).
+    /// A TOML BenchConfig (default: the setting's best measured config; for Hard Move, that of
+    /// the nearest measured n: hard-move.toml at n <= 5, hard-move-code-tied.toml at 6-7,
+    /// hard-move-code-tied-h0-anneal-q10-50k.toml at n >= 8).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Output directory (default results/hybrid/<env>).
@@ -443,15 +444,16 @@ fn train_on<E: BenchEnv>(
 }
 
 /// The committed config a run uses without `--config`: each benchmark setting's best measured
-/// (RESULTS.md, "Hybrid-action benchmarks"). Hard Move's is chosen per n because no config was
-/// best at both measured n: `hard-move.toml` 0.933 at n = 4 (the thirteenth 0.540 there), the
-/// thirteenth 0.996 at n = 8 (`hard-move.toml` 0.070 there). n = 6 and 10 have no measured
-/// winner and keep `hard-move.toml`.
+/// (RESULTS.md, "Hybrid-action benchmarks"). Hard Move's is chosen per n because no config won at
+/// every measured n: at n = 4 `hard-move.toml` (0.933; the n = 8 winner 0.540 there), at n = 6
+/// `hard-move-code-tied.toml` (0.523; `hard-move.toml` 0.063), at n = 8 the thirteenth (0.996;
+/// `hard-move.toml` 0.070). An unmeasured n takes the nearest measured n's (7 takes 6's, 10 8's).
 fn default_config_path(bench: Bench, actuators: usize) -> &'static str {
     match (bench, actuators) {
         (Bench::Platform, _) => "configs/hybrid/platform.toml",
-        (Bench::HardMove, 8) => "configs/hybrid/hard-move-code-tied-h0-anneal-q10-50k.toml",
-        (Bench::HardMove, _) => "configs/hybrid/hard-move.toml",
+        (Bench::HardMove, ..=5) => "configs/hybrid/hard-move.toml",
+        (Bench::HardMove, 6 | 7) => "configs/hybrid/hard-move-code-tied.toml",
+        (Bench::HardMove, 8..) => "configs/hybrid/hard-move-code-tied-h0-anneal-q10-50k.toml",
     }
 }
 
@@ -672,11 +674,13 @@ mod tests {
         assert!(count >= 14, "found {count} configs in {}", dir.display());
     }
 
-    /// The defaults are the measured winners (RESULTS.md): at n = 8 the thirteenth config, whose
-    /// distinguishing readings are a 50,000-step budget and ten critics; elsewhere
-    /// `hard-move.toml`, 100,000 steps (3e5 with `--steps`), with the default two critics.
+    /// The defaults are the measured winners (RESULTS.md), told apart by the readings that
+    /// distinguish them: `hard-move.toml` (the paper's critic input, per-action parameter heads,
+    /// two critics), `hard-move-code-tied.toml` (the compact executed-code critic, coded heads),
+    /// the thirteenth (those plus ten critics and a 50,000-step budget).
     #[test]
     fn hard_move_default_config_is_chosen_per_n() {
+        use pasac::{CriticInput, ParamHeads};
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let load = |n| {
             let p = root.join(default_config_path(Bench::HardMove, n));
@@ -684,13 +688,23 @@ mod tests {
                 .unwrap()
                 .0
         };
-        let n8 = load(8);
-        assert_eq!(n8.steps, 50_000);
-        assert_eq!(n8.pasac.critics, 10);
-        for n in [4, 6, 10] {
+        for n in [1, 4, 5] {
             let cfg = load(n);
-            assert_eq!(cfg.steps, 100_000, "n = {n}");
-            assert_eq!(cfg.pasac.critics, 2, "n = {n}");
+            assert_eq!(cfg.pasac.critic_input, CriticInput::Weights, "n = {n}");
+            assert_eq!(cfg.pasac.param_heads, ParamHeads::PerAction, "n = {n}");
+            assert_eq!((cfg.steps, cfg.pasac.critics), (100_000, 2), "n = {n}");
+        }
+        for n in [6, 7] {
+            let cfg = load(n);
+            assert_eq!(cfg.pasac.critic_input, CriticInput::ExecutedCode, "n = {n}");
+            assert_eq!(cfg.pasac.param_heads, ParamHeads::Coded, "n = {n}");
+            assert_eq!((cfg.steps, cfg.pasac.critics), (100_000, 2), "n = {n}");
+        }
+        for n in [8, 10] {
+            let cfg = load(n);
+            assert_eq!(cfg.pasac.critic_input, CriticInput::ExecutedCode, "n = {n}");
+            assert_eq!(cfg.pasac.param_heads, ParamHeads::Coded, "n = {n}");
+            assert_eq!((cfg.steps, cfg.pasac.critics), (50_000, 10), "n = {n}");
         }
         assert_eq!(
             default_config_path(Bench::Platform, 8),
