@@ -63,8 +63,8 @@ struct Args {
     #[arg(long)]
     steps: Option<u64>,
     /// A TOML BenchConfig (default: the setting's best measured config; for Hard Move, that of
-    /// the nearest measured n: hard-move.toml at n <= 5, hard-move-code-tied.toml at 6-7,
-    /// hard-move-code-tied-h0-anneal-q10-50k.toml at n >= 8).
+    /// the nearest measured n: hard-move.toml at n <= 5,
+    /// hard-move-code-tied-h0-anneal-q10-50k.toml at n >= 6).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Output directory (default results/hybrid/<env>).
@@ -445,15 +445,14 @@ fn train_on<E: BenchEnv>(
 
 /// The committed config a run uses without `--config`: each benchmark setting's best measured
 /// (RESULTS.md, "Hybrid-action benchmarks"). Hard Move's is chosen per n because no config won at
-/// every measured n: at n = 4 `hard-move.toml` (0.933; the n = 8 winner 0.540 there), at n = 6
-/// `hard-move-code-tied.toml` (0.523; `hard-move.toml` 0.063), at n = 8 the thirteenth (0.996;
-/// `hard-move.toml` 0.070). An unmeasured n takes the nearest measured n's (7 takes 6's, 10 8's).
+/// every measured n: at n = 4 `hard-move.toml` (0.933; the thirteenth 0.540 there), at n = 6 and
+/// 8 the thirteenth (0.970 and 0.996; `hard-move.toml` 0.063 and 0.070). An unmeasured n takes
+/// the nearest measured n's, and n = 5, as near to 4 as to 6, takes 4's.
 fn default_config_path(bench: Bench, actuators: usize) -> &'static str {
     match (bench, actuators) {
         (Bench::Platform, _) => "configs/hybrid/platform.toml",
         (Bench::HardMove, ..=5) => "configs/hybrid/hard-move.toml",
-        (Bench::HardMove, 6 | 7) => "configs/hybrid/hard-move-code-tied.toml",
-        (Bench::HardMove, 8..) => "configs/hybrid/hard-move-code-tied-h0-anneal-q10-50k.toml",
+        (Bench::HardMove, 6..) => "configs/hybrid/hard-move-code-tied-h0-anneal-q10-50k.toml",
     }
 }
 
@@ -676,8 +675,8 @@ mod tests {
 
     /// The defaults are the measured winners (RESULTS.md), told apart by the readings that
     /// distinguish them: `hard-move.toml` (the paper's critic input, per-action parameter heads,
-    /// two critics), `hard-move-code-tied.toml` (the compact executed-code critic, coded heads),
-    /// the thirteenth (those plus ten critics and a 50,000-step budget).
+    /// two critics, 100,000 steps), the thirteenth (the compact executed-code critic, coded
+    /// heads, ten critics, 50,000 steps).
     #[test]
     fn hard_move_default_config_is_chosen_per_n() {
         use pasac::{CriticInput, ParamHeads};
@@ -694,13 +693,7 @@ mod tests {
             assert_eq!(cfg.pasac.param_heads, ParamHeads::PerAction, "n = {n}");
             assert_eq!((cfg.steps, cfg.pasac.critics), (100_000, 2), "n = {n}");
         }
-        for n in [6, 7] {
-            let cfg = load(n);
-            assert_eq!(cfg.pasac.critic_input, CriticInput::ExecutedCode, "n = {n}");
-            assert_eq!(cfg.pasac.param_heads, ParamHeads::Coded, "n = {n}");
-            assert_eq!((cfg.steps, cfg.pasac.critics), (100_000, 2), "n = {n}");
-        }
-        for n in [8, 10] {
+        for n in [6, 7, 8, 10] {
             let cfg = load(n);
             assert_eq!(cfg.pasac.critic_input, CriticInput::ExecutedCode, "n = {n}");
             assert_eq!(cfg.pasac.param_heads, ParamHeads::Coded, "n = {n}");
