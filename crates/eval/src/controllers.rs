@@ -335,11 +335,27 @@ pub struct PasacController {
 
 impl PasacController {
     /// Loads a checkpoint written by the `train` example and checks it fits the environment.
+    /// The observation reading is the one the checkpoint was trained with: `env.obs` of the
+    /// `train_config.json` beside it ([`crate::train::trained_config`]), `env`'s without one.
     pub fn load(path: &Path, env: &EnvConfig) -> Result<Self> {
         #[allow(deprecated)]
         let device = Device::ndarray();
         let agent = Agent::load(path, device)?;
-        Self::from_agent(agent, env)
+        let mut this = Self::from_agent(agent, env)?;
+        if let Some(cfg) = crate::train::trained_config(path)? {
+            this.scale = cfg.env.obs;
+        }
+        Ok(this)
+    }
+
+    /// The observation reading the policy is fed with.
+    pub fn obs_scale(&self) -> &ObsScale {
+        &self.scale
+    }
+
+    /// The agent (for probing its critics).
+    pub fn agent_mut(&mut self) -> &mut Agent {
+        &mut self.agent
     }
 
     /// Wraps an agent, checking its observation and action widths.

@@ -329,8 +329,75 @@ impl EnvConfig {
     }
 }
 
-/// Normalisation of the observation for the networks: every gap is divided by `gap`, every speed
-/// by `speed`, the acceleration by `accel`. Raw values stay available in [`Observation`].
+/// How the observation of eq. (11) is turned into the networks' input. Only the learner sees
+/// it; it travels with a checkpoint in its `train_config.json` (`env.obs`), which
+/// [`crate::controllers::PasacController::load`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObsReading {
+    /// Every gap divided by [`ObsScale::gap`], every speed by [`ObsScale::speed`], the
+    /// acceleration by [`ObsScale::accel`] (the default; every committed checkpoint before the
+    /// tuning). 1 m/s of speed error is 0.067 input units around 0.93.
+    #[default]
+    Scaled,
+    /// Centred on the set point, so that the quantities the reward charges are the inputs'
+    /// deviations from 0: each gap `(min(d, centred.gap_clip) - centred.gap_ref) /
+    /// centred.gap_unit`, each neighbour's speed relative to the ego's, `(v - v_ego) /
+    /// centred.rel_speed_unit`, the ego's speed error `(v_ego - centred.speed_ref) /
+    /// centred.speed_unit`, and `a_ego / centred.accel_unit`.
+    Centred,
+}
+
+impl ObsReading {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The constants of [`ObsReading::Centred`]. The defaults put `d_safe` (25 m) and the set speed
+/// (13.89 m/s) at 0 and 1 m/s of speed error at 1 input unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CentredObs {
+    /// Gaps beyond this are read as this, m (a gap that far cannot matter within seconds).
+    pub gap_clip: f64,
+    /// The gap read as 0, m.
+    pub gap_ref: f64,
+    /// Metres per input unit of a gap.
+    pub gap_unit: f64,
+    /// The ego speed read as 0, m/s.
+    pub speed_ref: f64,
+    /// m/s per input unit of the ego's speed error.
+    pub speed_unit: f64,
+    /// m/s per input unit of a neighbour's speed relative to the ego's.
+    pub rel_speed_unit: f64,
+    /// m/s² per input unit of the ego's acceleration.
+    pub accel_unit: f64,
+}
+
+impl Default for CentredObs {
+    fn default() -> Self {
+        Self {
+            gap_clip: 100.0,
+            gap_ref: 25.0,
+            gap_unit: 25.0,
+            speed_ref: 13.89,
+            speed_unit: 1.0,
+            rel_speed_unit: 2.0,
+            accel_unit: 1.5,
+        }
+    }
+}
+
+impl CentredObs {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// Normalisation of the observation for the networks ([`ObsReading`]): by default every gap is
+/// divided by `gap`, every speed by `speed`, the acceleration by `accel`. Raw values stay
+/// available in [`Observation`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ObsScale {
@@ -340,6 +407,14 @@ pub struct ObsScale {
     pub speed: f64,
     /// Acceleration scale, m/s².
     pub accel: f64,
+    /// Which reading: [`ObsReading::Scaled`] (the default, by `gap`, `speed` and `accel`) or
+    /// [`ObsReading::Centred`] (by `centred`). Omitted from serialised configs while the
+    /// default, so files written before the field existed read and write back unchanged.
+    #[serde(skip_serializing_if = "ObsReading::is_default")]
+    pub reading: ObsReading,
+    /// The constants of the centred reading. Omitted while the default.
+    #[serde(skip_serializing_if = "CentredObs::is_default")]
+    pub centred: CentredObs,
 }
 
 impl Default for ObsScale {
@@ -348,19 +423,43 @@ impl Default for ObsScale {
             gap: 100.0,
             speed: 15.0,
             accel: 4.5,
+            reading: ObsReading::Scaled,
+            centred: CentredObs::default(),
         }
     }
 }
 
 impl ObsScale {
+    /// The centred reading with its default constants.
+    pub fn centred() -> Self {
+        Self {
+            reading: ObsReading::Centred,
+            ..Self::default()
+        }
+    }
+
     fn validate(&self) -> Result<()> {
+        let c = &self.centred;
         for (f, v) in [
             ("obs.gap", self.gap),
             ("obs.speed", self.speed),
             ("obs.accel", self.accel),
+            ("obs.centred.gap_clip", c.gap_clip),
+            ("obs.centred.gap_unit", c.gap_unit),
+            ("obs.centred.speed_unit", c.speed_unit),
+            ("obs.centred.rel_speed_unit", c.rel_speed_unit),
+            ("obs.centred.accel_unit", c.accel_unit),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(f, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        for (f, v) in [
+            ("obs.centred.gap_ref", c.gap_ref),
+            ("obs.centred.speed_ref", c.speed_ref),
+        ] {
+            if !v.is_finite() {
+                return Err(invalid(f, format!("must be finite, got {v}")));
             }
         }
         Ok(())
@@ -404,8 +503,26 @@ pub struct Observation {
 }
 
 impl Observation {
-    /// Eq. (11) in the paper's order, normalised by `scale`.
+    /// Eq. (11) in the paper's order, read as `scale` says ([`ObsReading`]).
     pub fn normalized(&self, scale: &ObsScale) -> [f32; OBS_DIM] {
+        if scale.reading == ObsReading::Centred {
+            let c = &scale.centred;
+            let gap = |d: f64| (d.min(c.gap_clip) - c.gap_ref) / c.gap_unit;
+            let rel = |v: f64| (v - self.v_ego) / c.rel_speed_unit;
+            return [
+                gap(self.d_p),
+                gap(self.d_f),
+                gap(self.d_tp),
+                gap(self.d_tf),
+                rel(self.v_tp),
+                rel(self.v_tf),
+                (self.v_ego - c.speed_ref) / c.speed_unit,
+                self.a_ego / c.accel_unit,
+                rel(self.v_p),
+                rel(self.v_f),
+            ]
+            .map(|x| x as f32);
+        }
         let (g, v) = (scale.gap, scale.speed);
         [
             self.d_p / g,

@@ -91,4 +91,24 @@ pub struct TrainLogRow {
     pub q_mean: f64,
     /// Whether the episode ended in a collision.
     pub collided: bool,
+    /// Mean entropy estimate of the acceleration head (actor-output units). Logs written
+    /// before the learner columns existed read as 0 here and in the five columns below.
+    #[serde(default)]
+    pub entropy_accel: f64,
+    /// Mean entropy estimate of the keep/change weights.
+    #[serde(default)]
+    pub entropy_lane: f64,
+    /// Mean standard deviation of the exploring acceleration, m/s² (to first order through the
+    /// squashing: `(1 - tanh(mean)^2) std` times half the acceleration range).
+    #[serde(default)]
+    pub accel_std: f64,
+    /// Mean temperature of the acceleration head (the only one without `alpha_discrete`).
+    #[serde(default)]
+    pub alpha: f64,
+    /// Mean temperature of the keep/change weights.
+    #[serde(default)]
+    pub alpha_lane: f64,
+    /// Mean root mean square of the critics' Bellman error.
+    #[serde(default)]
+    pub td_error_rms: f64,
 }

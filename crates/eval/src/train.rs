@@ -39,6 +39,37 @@ pub struct TrainConfig {
     /// first sessions' reading, under which the Table 2 runs without the safety checks learned to
     /// speed (every reward is negative, so a terminal road end rewards reaching it sooner).
     pub bootstrap_at_road_end: bool,
+    /// Factor on every reward the learner stores (the log and the evaluation keep the
+    /// environment's reward). Default 1: the rewards as they are. A scaled reward is the
+    /// same task with every temperature divided by the factor and the critics' targets
+    /// multiplied by it, which moves the per-step differences above the critics' initial error.
+    /// Omitted from `train_config.json` while 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub reward_scale: f64,
+}
+
+fn is_one(x: &f64) -> bool {
+    *x == 1.0
+}
+
+impl TrainConfig {
+    /// Checks every field (the environment's and the learner's included).
+    pub fn validate(&self) -> Result<()> {
+        self.env.validate()?;
+        self.pasac
+            .validate()
+            .map_err(|e| invalid("pasac", e.to_string()))?;
+        if !(self.reward_scale.is_finite() && self.reward_scale > 0.0) {
+            return Err(invalid(
+                "reward_scale",
+                format!("must be finite and > 0, got {}", self.reward_scale),
+            ));
+        }
+        if self.steps == 0 {
+            return Err(invalid("steps", "must be at least 1"));
+        }
+        Ok(())
+    }
 }
 
 impl Default for TrainConfig {
@@ -50,6 +81,7 @@ impl Default for TrainConfig {
             env: EnvConfig::default(),
             pasac: PasacConfig::default(),
             bootstrap_at_road_end: true,
+            reward_scale: 1.0,
         }
     }
 }
@@ -105,6 +137,12 @@ struct Means {
     pi: f64,
     ent: f64,
     qm: f64,
+    ent_c: f64,
+    ent_d: f64,
+    std: f64,
+    alpha: f64,
+    alpha_d: f64,
+    td: f64,
 }
 
 /// What the adapter saw of the episode in progress, for the log row.
@@ -121,6 +159,7 @@ struct EpisodeLog {
 pub struct PasacEnv {
     env: LaneChangeEnv,
     bootstrap_at_road_end: bool,
+    reward_scale: f64,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -134,10 +173,17 @@ impl PasacEnv {
         Self {
             env,
             bootstrap_at_road_end,
+            reward_scale: 1.0,
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
         }
+    }
+
+    /// Multiplies every reward handed to the learner by `factor` ([`TrainConfig::reward_scale`]).
+    pub fn with_reward_scale(mut self, factor: f64) -> Self {
+        self.reward_scale = factor;
+        self
     }
 
     /// The wrapped environment.
@@ -177,7 +223,7 @@ impl pasac::Environment for PasacEnv {
             self.finished.set(self.log);
         }
         Ok(StepOutcome {
-            reward: s.reward as f32,
+            reward: (s.reward * self.reward_scale) as f32,
             terminated: s.terminated && !road_end,
             truncated: s.truncated || road_end,
         })
@@ -213,7 +259,7 @@ pub fn train_until(
     mut on_step: impl FnMut(u64) -> ControlFlow<()>,
     mut on_episode: impl FnMut(Progress),
 ) -> Result<TrainOutcome> {
-    cfg.env.validate()?;
+    cfg.validate()?;
     std::fs::create_dir_all(out).map_err(io(out))?;
     let cfg_path = out.join("train_config.json");
     let json = serde_json::to_string_pretty(cfg).map_err(|e| invalid("config", e.to_string()))?;
@@ -230,9 +276,10 @@ pub fn train_until(
     let log_path = out.join("train_log.csv");
     let mut log = csv::Writer::from_writer(File::create(&log_path).map_err(io(&log_path))?);
     let env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
-    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end);
+    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end).with_reward_scale(cfg.reward_scale);
     let finished = env.finished.clone();
     let mut means = Means::default();
+    let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);
     let mut episodes = 0u64;
     let mut last_step = 0u64;
     let result = pasac::train(
@@ -249,6 +296,12 @@ pub fn train_until(
                     means.pi += f64::from(u.actor_loss);
                     means.ent += f64::from(u.entropy);
                     means.qm += f64::from(0.5 * (u.q1_mean + u.q2_mean));
+                    means.ent_c += f64::from(u.entropy_continuous);
+                    means.ent_d += f64::from(u.entropy_discrete);
+                    means.std += f64::from(u.continuous_std) * accel_half_range;
+                    means.alpha += f64::from(u.alpha);
+                    means.alpha_d += f64::from(u.alpha_discrete);
+                    means.td += f64::from(u.td_error_rms);
                 }
                 TrainEvent::EpisodeEnd {
                     episode, env_steps, ..
@@ -267,6 +320,12 @@ pub fn train_until(
                         entropy: means.ent / n,
                         q_mean: means.qm / n,
                         collided: ep.collided,
+                        entropy_accel: means.ent_c / n,
+                        entropy_lane: means.ent_d / n,
+                        accel_std: means.std / n,
+                        alpha: means.alpha / n,
+                        alpha_lane: means.alpha_d / n,
+                        td_error_rms: means.td / n,
                     };
                     if let Err(e) = log.serialize(row) {
                         return ControlFlow::Break(Some(invalid("train log", e.to_string())));
@@ -314,6 +373,23 @@ pub fn train_until(
         episodes,
         stopped_at,
     })
+}
+
+/// The `train_config.json` that [`train`] wrote beside `checkpoint`: `None` without one, an error
+/// naming the file when it cannot be read or does not parse.
+pub fn trained_config(checkpoint: &Path) -> Result<Option<TrainConfig>> {
+    let Some(dir) = checkpoint.parent() else {
+        return Ok(None);
+    };
+    let path = dir.join("train_config.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io(&path)(e)),
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| invalid("train_config.json", format!("{}: {e}", path.display())))
 }
 
 /// Reads a training log written by [`train`].

@@ -42,8 +42,23 @@ pub struct UpdateStats {
     pub q2_mean: f32,
     /// Mean of V over the batch's observations.
     pub v_mean: f32,
-    /// The temperature used in this step.
+    /// The temperature used in this step (of the continuous parameters when
+    /// [`PasacConfig::alpha_discrete`](crate::PasacConfig::alpha_discrete) is set).
     pub alpha: f32,
+    /// The discrete weights' temperature used in this step (`alpha` without
+    /// [`PasacConfig::alpha_discrete`](crate::PasacConfig::alpha_discrete)).
+    pub alpha_discrete: f32,
+    /// The continuous parameters' part of the entropy estimate, `-mean(log pi)` summed over them.
+    pub entropy_continuous: f32,
+    /// The discrete weights' part of the entropy estimate (`entropy` is the sum of the two).
+    pub entropy_discrete: f32,
+    /// Mean over the batch and the continuous parameters of the squashed sample's standard
+    /// deviation to first order, `(1 - tanh(mean)^2) * std`, in actor-output units (half the
+    /// bound's width is one unit).
+    pub continuous_std: f32,
+    /// Root mean square of the Bellman error `Q(s, a) - y` over the batch and every critic
+    /// (`sqrt(q_loss)`).
+    pub td_error_rms: f32,
     /// The factor [`LrSchedule::factor`](crate::LrSchedule::factor) put on the actor's learning
     /// rate in this step (1 under the default constant schedule).
     pub lr_factor: f32,
@@ -109,6 +124,9 @@ pub struct Agent {
     pub(crate) adam_value: Adam,
     pub(crate) log_alpha: f32,
     pub(crate) alpha_moments: (f32, f32, u64),
+    /// log of the discrete weights' temperature and its Adam moments, when they have their own.
+    pub(crate) log_alpha_discrete: f32,
+    pub(crate) alpha_discrete_moments: (f32, f32, u64),
     pub(crate) env_steps: u64,
     pub(crate) updates: u64,
     /// Host copies of the target V's tensors (host optimiser mode), for a fused Polyak loop.
@@ -122,6 +140,8 @@ pub struct Agent {
     host_xq: Vec<f32>,
     host_eps: Vec<f32>,
     host_logp_const: Vec<f32>,
+    /// Per row, the noise part of log pi over the continuous parameters and over the weights.
+    host_logp_const_heads: Vec<f32>,
     /// The critic's view of actions under `CriticInput::Executed` / `ExecutedCode` (`None`:
     /// the raw output).
     executed_view: Option<ExecutedView>,
@@ -230,6 +250,12 @@ impl Agent {
             adam_value,
             log_alpha: config.alpha.max(f32::MIN_POSITIVE).ln(),
             alpha_moments: (0.0, 0.0, 0),
+            log_alpha_discrete: config
+                .alpha_discrete
+                .unwrap_or(config.alpha)
+                .max(f32::MIN_POSITIVE)
+                .ln(),
+            alpha_discrete_moments: (0.0, 0.0, 0),
             env_steps: 0,
             updates: 0,
             target_host: Vec::new(),
@@ -239,6 +265,7 @@ impl Agent {
             host_xq: Vec::new(),
             host_eps: Vec::new(),
             host_logp_const: Vec::new(),
+            host_logp_const_heads: Vec::new(),
             executed_view: ExecutedView::new(
                 config.critic_input,
                 &action_space,
@@ -347,8 +374,29 @@ impl Agent {
         Ok(())
     }
 
+    /// The discrete weights' temperature: [`alpha`](Self::alpha) unless
+    /// [`PasacConfig::alpha_discrete`] gives them their own.
+    pub fn alpha_discrete(&self) -> f32 {
+        match self.config.alpha_discrete {
+            None => self.alpha(),
+            Some(_) if self.config.learn_alpha => self.log_alpha_discrete.exp(),
+            Some(a) => a,
+        }
+    }
+
     fn target_entropy(&self) -> f32 {
-        self.config.target_entropy.unwrap_or(-(self.act_dim as f32))
+        let own = if self.config.alpha_discrete.is_some() {
+            self.space.num_continuous()
+        } else {
+            self.act_dim
+        };
+        self.config.target_entropy.unwrap_or(-(own as f32))
+    }
+
+    fn target_entropy_discrete(&self) -> f32 {
+        self.config
+            .target_entropy_discrete
+            .unwrap_or(-(self.space.num_discrete() as f32))
     }
 
     /// Checks an observation's width and values.
@@ -635,6 +683,9 @@ impl Agent {
         let bsz = batch.size;
         let (o, d) = (self.obs_dim, self.act_dim);
         let alpha = self.alpha();
+        let alpha_d = self.alpha_discrete();
+        let nc = self.space.num_continuous();
+        let separate = self.config.alpha_discrete.is_some();
 
         // Host-side inputs: [obs | action] rows, and the part of log pi that does not depend on
         // the parameters: sum(-eps^2 / 2 - log sqrt(2 pi)).
@@ -649,12 +700,19 @@ impl Agent {
             }
         }
         self.host_logp_const.clear();
+        self.host_logp_const_heads.clear();
         for row in eps.chunks_exact(d) {
             let mut c = 0.0;
             for &e in row {
                 c -= 0.5 * e * e + LOG_SQRT_2PI;
             }
             self.host_logp_const.push(c);
+            let (mut cc, mut cd) = (0.0, 0.0);
+            for (j, &e) in row.iter().enumerate() {
+                let t = 0.5 * e * e + LOG_SQRT_2PI;
+                if j < nc { cc -= t } else { cd -= t }
+            }
+            self.host_logp_const_heads.extend([cc, cd]);
         }
         let dev = &self.device;
         let t2 = |v: &[f32], cols: usize| {
@@ -667,6 +725,7 @@ impl Agent {
         let not_done = t2(&batch.not_done, 1);
         let eps = t2(eps, d);
         let logp_const = t2(&self.host_logp_const, 1);
+        let logp_const_heads = t2(&self.host_logp_const_heads, 2);
 
         // Bellman target y = r + gamma * (1 - terminal) * V_target(s'), no gradient.
         let v_next = self.nets.value_target.forward(next_obs);
@@ -685,15 +744,39 @@ impl Agent {
             None => head,
         };
         let mean = head.clone().narrow(1, 0, d);
+        let mean_host = mean.clone().inner();
         let (lo, hi) = (self.config.log_std_min, self.config.log_std_max);
         let log_std = head
             .narrow(1, d, d)
             .tanh()
             .mul_scalar(0.5 * (hi - lo))
             .add_scalar(lo + 0.5 * (hi - lo));
+        let log_std_host = log_std.clone().inner();
         let u = (mean + log_std.clone().exp() * eps.autodiff()).tanh();
         let log_squash = u.clone().square().neg().add_scalar(1.0 + SQUASH_EPS).log();
-        let logp = logp_const.autodiff() - (log_std + log_squash).sum_dim(1);
+        let per_col = log_std.clone() + log_squash;
+        let logp = logp_const.autodiff() - per_col.clone().sum_dim(1);
+        // Each head's log pi: the continuous parameters (columns 0..nc) and the weights.
+        let heads = logp_const_heads.autodiff()
+            - Tensor::cat(
+                vec![
+                    if nc > 0 {
+                        per_col.clone().narrow(1, 0, nc).sum_dim(1)
+                    } else {
+                        per_col.clone().narrow(1, 0, 1).mul_scalar(0.0)
+                    },
+                    per_col.narrow(1, nc, d - nc).sum_dim(1),
+                ],
+                1,
+            );
+        // What the temperature weighs: the whole log pi under one alpha (the paper's), else
+        // each head's under its own.
+        let alpha_logp = if separate {
+            heads.clone().narrow(1, 0, 1).mul_scalar(alpha)
+                + heads.clone().narrow(1, 1, 1).mul_scalar(alpha_d)
+        } else {
+            logp.clone().mul_scalar(alpha)
+        };
 
         // Every Q on the stored actions (trainable) ...
         let q = ensemble_forward(&critic_p, xq.autodiff());
@@ -712,17 +795,30 @@ impl Agent {
         let q_loss = (q.clone() - y.reshape([1, bsz, 1]).autodiff())
             .square()
             .mean();
-        let v_target = q_pi.clone().inner() - logp.clone().inner().mul_scalar(alpha);
+        let v_target = q_pi.clone().inner() - alpha_logp.clone().inner();
         let v_loss = (v.clone() - v_target.autodiff())
             .square()
             .mean()
             .mul_scalar(0.5);
-        let actor_loss = (logp.clone().mul_scalar(alpha) - q_pi).mean();
+        let actor_loss = (alpha_logp - q_pi).mean();
         let total = q_loss.clone() + v_loss.clone() + actor_loss.clone();
         let mut grads = total.backward();
 
         // Statistics (plain tensors).
         let q = q.inner();
+        let heads = heads.inner();
+        let std_c = if nc > 0 {
+            (mean_host
+                .narrow(1, 0, nc)
+                .tanh()
+                .square()
+                .neg()
+                .add_scalar(1.0)
+                * log_std_host.narrow(1, 0, nc).exp())
+            .mean()
+        } else {
+            Tensor::<1>::zeros([1], &self.device)
+        };
         let stats = Tensor::cat(
             vec![
                 q_loss.inner(),
@@ -732,12 +828,15 @@ impl Agent {
                 q.clone().narrow(0, 0, 1).mean(),
                 q.narrow(0, 1, 1).mean(),
                 v.inner().mean(),
+                heads.clone().narrow(1, 0, 1).mean(),
+                heads.narrow(1, 1, 1).mean(),
+                std_c,
             ],
             0,
         )
         .into_data();
         let s = stats.as_slice::<f32>().expect("f32 stats").to_vec();
-        const NAMES: [&str; 7] = [
+        const NAMES: [&str; 10] = [
             "q_loss",
             "v_loss",
             "actor_loss",
@@ -745,6 +844,9 @@ impl Agent {
             "q1_mean",
             "q2_mean",
             "v_mean",
+            "mean log pi (continuous)",
+            "mean log pi (discrete)",
+            "continuous std",
         ];
         if let Some(i) = s.iter().position(|v| !v.is_finite()) {
             return Err(DataError::NonFiniteLoss {
@@ -816,17 +918,31 @@ impl Agent {
         // Temperature (scalar Adam on the host).
         let mean_logp = s[3];
         let alpha_loss = if self.config.learn_alpha {
+            let (b1, b2, lr, e) = (
+                self.config.adam_beta1,
+                self.config.adam_beta2,
+                self.config.alpha_lr,
+                self.config.adam_eps,
+            );
+            let own = if separate { s[7] } else { mean_logp };
             let h = self.target_entropy();
-            let loss = -self.log_alpha * (mean_logp + h);
-            let g = -(mean_logp + h);
-            let (m, v, t) = &mut self.alpha_moments;
-            *t += 1;
-            let (b1, b2) = (self.config.adam_beta1, self.config.adam_beta2);
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            let mh = *m / (1.0 - b1.powi(*t as i32));
-            let vh = *v / (1.0 - b2.powi(*t as i32));
-            self.log_alpha -= self.config.alpha_lr * mh / (vh.sqrt() + self.config.adam_eps);
+            let mut loss = -self.log_alpha * (own + h);
+            scalar_adam(
+                &mut self.log_alpha,
+                &mut self.alpha_moments,
+                -(own + h),
+                (b1, b2, lr, e),
+            );
+            if separate {
+                let hd = self.target_entropy_discrete();
+                loss += -self.log_alpha_discrete * (s[8] + hd);
+                scalar_adam(
+                    &mut self.log_alpha_discrete,
+                    &mut self.alpha_discrete_moments,
+                    -(s[8] + hd),
+                    (b1, b2, lr, e),
+                );
+            }
             Some(loss)
         } else {
             None
@@ -843,11 +959,33 @@ impl Agent {
             q2_mean: s[5],
             v_mean: s[6],
             alpha,
+            alpha_discrete: alpha_d,
+            entropy_continuous: -s[7],
+            entropy_discrete: -s[8],
+            continuous_std: s[9],
+            td_error_rms: s[0].max(0.0).sqrt(),
             lr_factor: f,
             critic_lr_factor: cf,
         };
         Ok((stats, captured))
     }
+}
+
+/// One Adam step on a scalar parameter (the temperatures), on the host: `g` is the gradient,
+/// `(beta1, beta2, lr, eps)` the optimiser's settings.
+fn scalar_adam(
+    x: &mut f32,
+    moments: &mut (f32, f32, u64),
+    g: f32,
+    (b1, b2, lr, e): (f32, f32, f32, f32),
+) {
+    let (m, v, t) = moments;
+    *t += 1;
+    *m = b1 * *m + (1.0 - b1) * g;
+    *v = b2 * *v + (1.0 - b2) * g * g;
+    let mh = *m / (1.0 - b1.powi(*t as i32));
+    let vh = *v / (1.0 - b2.powi(*t as i32));
+    *x -= lr * mh / (vh.sqrt() + e);
 }
 
 /// Whether `device` is one of burn's CPU backends (ndarray, flex), whose tensors live in host

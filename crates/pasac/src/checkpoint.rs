@@ -49,6 +49,10 @@ struct Header {
     log_alpha: f32,
     alpha_moments: (f32, f32, u64),
     adam_steps: [u64; 3],
+    /// log of the discrete weights' own temperature and its Adam moments, only when
+    /// `config.alpha_discrete` is set (absent in files written before the field existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    alpha_discrete: Option<(f32, (f32, f32, u64))>,
 }
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -126,6 +130,10 @@ impl Agent {
                 self.adam_critic.steps(),
                 self.adam_value.steps(),
             ],
+            alpha_discrete: self
+                .config
+                .alpha_discrete
+                .map(|_| (self.log_alpha_discrete, self.alpha_discrete_moments)),
         };
         let header = serde_json::to_vec(&header).expect("header serialises");
         let nets = self
@@ -269,6 +277,13 @@ impl Agent {
                 header.obs_dim, header.config.hidden
             ))
         })?;
+        if let Some((la, _)) = header.alpha_discrete
+            && !la.is_finite()
+        {
+            return Err(CheckpointError::Invalid(format!(
+                "log alpha of the discrete weights is not finite ({la})"
+            )));
+        }
         if !header.log_alpha.is_finite() {
             return Err(CheckpointError::Invalid(format!(
                 "log alpha is not finite ({})",
@@ -319,6 +334,10 @@ impl Agent {
             header.log_alpha,
             header.alpha_moments,
         )?;
+        if let Some((la, m)) = header.alpha_discrete {
+            agent.log_alpha_discrete = la;
+            agent.alpha_discrete_moments = m;
+        }
         Ok(agent)
     }
 }

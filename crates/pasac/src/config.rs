@@ -131,6 +131,21 @@ pub struct PasacConfig {
     /// arithmetic per update (in one fused pass). Omitted from serialised configs while 2.
     #[serde(skip_serializing_if = "is_twin")]
     pub critics: usize,
+    /// A temperature of its own for the discrete weights' log-probability. `None` (default): one
+    /// temperature, [`alpha`](Self::alpha), on the whole output's log-probability (the paper's).
+    /// `Some(a)`: `alpha` weighs the continuous parameters' log-probability and `a` the
+    /// weights', so the acceleration's exploration noise and the keep/change randomness can be
+    /// set (or, with [`learn_alpha`](Self::learn_alpha), learned toward their own target
+    /// entropies) apart; `a` is the initial value when learned. Omitted from serialised configs
+    /// while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub alpha_discrete: Option<f32>,
+    /// With [`alpha_discrete`](Self::alpha_discrete) and [`learn_alpha`](Self::learn_alpha): the
+    /// discrete weights' target entropy (in actor-output units, as the entropy logged); `None`:
+    /// minus the number of weights. [`target_entropy`](Self::target_entropy) is then the
+    /// continuous parameters' alone (default minus their number). Omitted while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_entropy_discrete: Option<f32>,
 }
 
 fn is_twin(n: &usize) -> bool {
@@ -309,6 +324,8 @@ impl Default for PasacConfig {
             critic_lr_schedule: None,
             actor_average_tau: None,
             critics: 2,
+            alpha_discrete: None,
+            target_entropy_discrete: None,
         }
     }
 }
@@ -374,6 +391,24 @@ impl PasacConfig {
         }
         if let Some(h) = self.target_entropy {
             finite("target_entropy", h)?;
+        }
+        if let Some(a) = self.alpha_discrete {
+            finite("alpha_discrete", a)?;
+            if a < 0.0 || (self.learn_alpha && a == 0.0) {
+                return Err(err(
+                    "alpha_discrete",
+                    format!("must be >= 0 (> 0 when learned), got {a}"),
+                ));
+            }
+        }
+        if let Some(h) = self.target_entropy_discrete {
+            finite("target_entropy_discrete", h)?;
+            if self.alpha_discrete.is_none() {
+                return Err(err(
+                    "target_entropy_discrete",
+                    "needs alpha_discrete (the discrete weights' own temperature)",
+                ));
+            }
         }
         positive("alpha_lr", self.alpha_lr)?;
         positive("actor_lr", self.actor_lr)?;
