@@ -288,7 +288,7 @@ fn evaluate(
     let s = Summary::from_episodes(&res).map_err(|e| e.to_string())?;
     let key = Density::new(density).map_err(|e| e.to_string())?;
     let paper =
-        paper_row(ControllerKind::Tlacc, key).ok_or(format!("no paper row at {density}"))?;
+        paper_row(ControllerKind::Tlacc.into(), key).ok_or(format!("no paper row at {density}"))?;
     let paper_changes = paper.lane_changes as f64 * args.episodes as f64 / 100.0;
     let rough_episodes = res.iter().filter(|r| r.jerk_rms > ROUGH_JERK_RMS).count();
     // The figure protocol's own row is its own reference.
@@ -400,10 +400,10 @@ fn run(args: &Args) -> Result<(), String> {
         "its mean cost {:.4} at scale {scale}; the paper's MPC cost {} at 0.11 needs scale {:.4} \
          ({:.4} per second)",
         best_row.reward,
-        paper_row(ControllerKind::Tlacc, TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward),
-        scale * paper_row(ControllerKind::Tlacc, TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
+        paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward),
+        scale * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
             / best_row.reward,
-        scale * paper_row(ControllerKind::Tlacc, TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
+        scale * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
             / best_row.reward
             / best_env.sim.dt,
     );

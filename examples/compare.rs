@@ -30,7 +30,8 @@ use lanechange::eval::report::{
 };
 use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
-use lanechange::eval::{ControllerKind, Density};
+use lanechange::eval::rows::{PasacRow, default_rows, parse_rows};
+use lanechange::eval::{ControllerId, ControllerKind, Density};
 use lanechange::traffic_sim::{SafetyChecks, StartProtocol};
 
 #[derive(Parser)]
@@ -45,9 +46,12 @@ struct Args {
     /// Test episodes per controller and density.
     #[arg(long, default_value_t = 100)]
     episodes: usize,
-    /// PASAC checkpoints, comma separated (default: checkpoints/seed*/final.pasac).
+    /// PASAC rows, comma separated: `NAME=GLOB` (a row named NAME, `pasac` or `pasac-<suffix>`,
+    /// one checkpoint per training seed) or a plain path or glob (the `pasac` row). Default:
+    /// every row of `lanechange_eval::rows::DEFAULT_ROWS` whose checkpoints exist (`pasac` from
+    /// checkpoints/seed*/final.pasac, `pasac-tuned` from checkpoints/tuned/seed*/final.pasac).
     #[arg(long, value_delimiter = ',')]
-    checkpoint: Vec<PathBuf>,
+    checkpoint: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "results")]
     out: PathBuf,
@@ -82,24 +86,12 @@ struct Args {
 /// paper compares (the baselines would double the run time).
 const LONG_RUN: [ControllerKind; 2] = [ControllerKind::Pasac, ControllerKind::Tlacc];
 
-fn default_checkpoints() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir("checkpoints")
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.path().join("final.pasac"))
-        .filter(|p| p.exists())
-        .collect();
-    v.sort();
-    v
-}
-
 /// The `train_config.json` that `train` wrote beside `checkpoint`: `None` without one, an error
 /// naming the file when it does not parse.
 fn trained_config(checkpoint: &Path) -> Option<Result<TrainConfig, String>> {
-    let path = checkpoint.parent()?.join("train_config.json");
-    let text = std::fs::read_to_string(&path).ok()?;
-    Some(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display())))
+    lanechange::eval::train::trained_config(checkpoint)
+        .map_err(|e| e.to_string())
+        .transpose()
 }
 
 /// A checkpoint trained with other safety checks than the evaluation's is legitimate (to see
@@ -164,39 +156,48 @@ fn run(args: &Args) -> Result<(), String> {
             train(&cfg, &out, |_| {}, |_| {}).map_err(|e| e.to_string())?;
         }
     }
-    let mut checkpoints = if args.checkpoint.is_empty() {
-        default_checkpoints()
+    let mut pasac_rows = if args.checkpoint.is_empty() {
+        default_rows(Path::new("")).map_err(|e| e.to_string())?
     } else {
-        args.checkpoint.clone()
+        parse_rows(&args.checkpoint).map_err(|e| format!("--checkpoint: {e}"))?
     };
-    let mut names = args.controllers.clone();
-    if names.contains(&ControllerKind::Pasac) {
-        if checkpoints.is_empty() {
+    let mut kinds = args.controllers.clone();
+    if kinds.contains(&ControllerKind::Pasac) {
+        if pasac_rows.is_empty() {
             eprintln!(
                 "note: no PASAC checkpoint found (checkpoints/seed*/final.pasac); run with --train or `cargo run --release --example train`; skipping pasac"
             );
-            names.retain(|&n| n != ControllerKind::Pasac);
+            kinds.retain(|&n| n != ControllerKind::Pasac);
         }
-        for c in &checkpoints {
+        for c in pasac_rows.iter().flat_map(|r| &r.checkpoints) {
             controllers::PasacController::load(c, &base)
                 .map_err(|e| format!("{}: {e}", c.display()))?;
             warn_if_trained_otherwise(c, &base);
         }
     } else {
-        checkpoints.clear();
+        pasac_rows.clear();
     }
+    // Every row the run evaluates, in the tables' order, each with its checkpoints (`None` for
+    // the MPC controllers).
+    let mut rows: Vec<(ControllerId, Vec<Option<PathBuf>>)> = Vec::new();
+    for &kind in &kinds {
+        if kind == ControllerKind::Pasac {
+            rows.extend(
+                pasac_rows
+                    .iter()
+                    .map(|r| (r.id, r.checkpoints.iter().cloned().map(Some).collect())),
+            );
+        } else {
+            rows.push((kind.into(), vec![None]));
+        }
+    }
+    let names: Vec<ControllerId> = rows.iter().map(|(id, _)| *id).collect();
+    let checkpoints: Vec<PathBuf> = pasac_rows
+        .iter()
+        .flat_map(|r| r.checkpoints.iter().cloned())
+        .collect();
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let jobs = densities.len()
-        * names
-            .iter()
-            .map(|&n| {
-                if n == ControllerKind::Pasac {
-                    checkpoints.len()
-                } else {
-                    1
-                }
-            })
-            .sum::<usize>();
+    let jobs = densities.len() * rows.iter().map(|(_, c)| c.len()).sum::<usize>();
     let bar = ProgressBar::new(jobs as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} runs  {elapsed}  {msg}")
@@ -211,25 +212,21 @@ fn run(args: &Args) -> Result<(), String> {
         let seeds: Vec<u64> = (0..args.episodes)
             .map(|i| episode_seed(args.seed, density.get(), i))
             .collect();
-        for name in &names {
-            let ckpts: Vec<Option<&Path>> = if *name == ControllerKind::Pasac {
-                checkpoints.iter().map(|p| Some(p.as_path())).collect()
-            } else {
-                vec![None]
-            };
-            for ckpt in ckpts {
+        for (name, ckpts) in &rows {
+            for ckpt in ckpts.iter().map(Option::as_deref) {
                 bar.set_message(format!("{name} at {density} veh/s"));
-                let make = || controllers::build(*name, &env, ckpt);
+                let make = || controllers::build(name.kind(), &env, ckpt);
                 let mut res =
                     run_episodes(&env, &make, &seeds, args.threads).map_err(|e| e.to_string())?;
                 let ckpt_name = ckpt.map(|p| p.display().to_string());
                 for r in &mut res {
                     r.checkpoint.clone_from(&ckpt_name);
+                    r.controller = *name;
                 }
-                if *name == ControllerKind::Pasac {
+                if name.kind() == ControllerKind::Pasac {
                     per_seed.push(Summary::from_episodes(&res).map_err(|e| e.to_string())?);
                 }
-                if LONG_RUN.contains(name) && args.collision_episodes > args.episodes {
+                if LONG_RUN.contains(&name.kind()) && args.collision_episodes > args.episodes {
                     bar.set_message(format!("{name} at {density} veh/s, long run"));
                     let extra: Vec<u64> = (args.episodes..args.collision_episodes)
                         .map(|i| episode_seed(args.seed, density.get(), i))
@@ -238,6 +235,7 @@ fn run(args: &Args) -> Result<(), String> {
                         .map_err(|e| e.to_string())?;
                     for r in &mut more {
                         r.checkpoint.clone_from(&ckpt_name);
+                        r.controller = *name;
                     }
                     long_run.extend(res.iter().chain(&more).map(|r| EpisodeResult {
                         decision_ns: Vec::new(),
@@ -285,14 +283,17 @@ fn run(args: &Args) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
     }
     let mut aggregates = Vec::new();
-    for &d in &densities {
-        let group: Vec<Summary> = per_seed
-            .iter()
-            .filter(|s| s.density == d)
-            .cloned()
-            .collect();
-        if group.len() > 1 {
-            aggregates.push(SeedAggregate::from_summaries(&group).map_err(|e| e.to_string())?);
+    for row in &pasac_rows {
+        for &d in &densities {
+            let group: Vec<Summary> = per_seed
+                .iter()
+                .filter(|s| s.density == d && s.controller == row.id)
+                .cloned()
+                .collect();
+            if group.len() > 1 {
+                aggregates
+                    .push(SeedAggregate::from_summaries(&group).map_err(|e| e.to_string())?);
+            }
         }
     }
     if !aggregates.is_empty() {
@@ -313,6 +314,10 @@ fn run(args: &Args) -> Result<(), String> {
     println!(
         "Behaviour (PASAC pooled over its training seeds)\n{}",
         report::render_behaviour_table(&summaries)
+    );
+    println!(
+        "Mean episode reward by term (PASAC pooled over its training seeds)\n{}",
+        report::render_terms_table(&all)
     );
     let compute = report::compute_rows(&all);
     println!(
@@ -365,7 +370,12 @@ fn run(args: &Args) -> Result<(), String> {
     let timings_path = args.out.join("timings.json");
     let json = serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?;
     std::fs::write(&timings_path, json).map_err(|e| format!("{}: {e}", timings_path.display()))?;
-    figures(args, &base, &checkpoints, &summaries)?;
+    // The figures follow one PASAC row: the tuned one when it is evaluated, else the first.
+    let shown = pasac_rows
+        .iter()
+        .find(|r| r.id.name() == "pasac-tuned")
+        .or(pasac_rows.first());
+    figures(args, &base, shown, &summaries)?;
     eprintln!(
         "wrote tables, results.json and figures to {}",
         args.out.display()
@@ -377,9 +387,10 @@ fn run(args: &Args) -> Result<(), String> {
 fn figures(
     args: &Args,
     base: &EnvConfig,
-    checkpoints: &[PathBuf],
+    shown: Option<&PasacRow>,
     summaries: &[Summary],
 ) -> Result<(), String> {
+    let checkpoints = shown.map_or(&[][..], |r| r.checkpoints.as_slice());
     // The paper names its typical initial condition for the illustrated episode: the figures
     // start there whatever protocol the tables' episodes use.
     let mut env_cfg = *base;
@@ -388,14 +399,15 @@ fn figures(
     let seed = episode_seed(args.seed, report::TABLE3_DENSITY.get(), 0);
     let mut env = LaneChangeEnv::new(env_cfg, seed).map_err(|e| e.to_string())?;
     let mut traces: Vec<(String, EpisodeResult)> = Vec::new();
-    let mut which: Vec<(ControllerKind, Option<&Path>)> = vec![(ControllerKind::Tlacc, None)];
-    if let Some(c) = checkpoints.first() {
-        which.insert(0, (ControllerKind::Pasac, Some(c.as_path())));
+    let mut which: Vec<(ControllerId, Option<&Path>)> = vec![(ControllerId::TLACC, None)];
+    if let (Some(row), Some(c)) = (shown, checkpoints.first()) {
+        which.insert(0, (row.id, Some(c.as_path())));
     }
-    for (kind, ckpt) in which {
-        let mut ctrl = controllers::build(kind, &env_cfg, ckpt).map_err(|e| e.to_string())?;
+    for (id, ckpt) in which {
+        let mut ctrl =
+            controllers::build(id.kind(), &env_cfg, ckpt).map_err(|e| e.to_string())?;
         let r = run_episode(&mut env, ctrl.as_mut(), seed, true).map_err(|e| e.to_string())?;
-        traces.push((kind.label().to_string(), r));
+        traces.push((id.label(), r));
     }
     let named: Vec<NamedTrace<'_>> = traces
         .iter()

@@ -76,6 +76,143 @@ impl FromStr for ControllerKind {
     }
 }
 
+/// A row of the tables: which controller runs, under the row's name. TLACC, ACC and the
+/// rule-based baseline have one row each, named as their kind (`tlacc`, `acc`, `rule`); PASAC
+/// has one row per set of checkpoints, named `pasac` (Table 2's, `checkpoints/seed*/`) or
+/// `pasac-<suffix>` (`pasac-tuned`: `checkpoints/tuned/seed*/`). It serialises as its name, so
+/// the result files keep their layout. Rows order by kind (the tables' order), then by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ControllerId {
+    kind: ControllerKind,
+    name: &'static str,
+}
+
+impl ControllerId {
+    /// The paper's MPC row.
+    pub const TLACC: Self = Self::of(ControllerKind::Tlacc);
+    /// Table 2's PASAC row.
+    pub const PASAC: Self = Self::of(ControllerKind::Pasac);
+
+    /// The row of `kind` under its own name.
+    pub const fn of(kind: ControllerKind) -> Self {
+        let name = match kind {
+            ControllerKind::Pasac => "pasac",
+            ControllerKind::Tlacc => "tlacc",
+            ControllerKind::Acc => "acc",
+            ControllerKind::Rule => "rule",
+        };
+        Self { kind, name }
+    }
+
+    /// A PASAC row named `name`: `pasac` or `pasac-` followed by lowercase letters, digits,
+    /// `-` or `_`.
+    pub fn pasac(name: &str) -> Result<Self, EvalError> {
+        let suffix_ok = |s: &str| {
+            !s.is_empty()
+                && s.chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_')
+        };
+        match name.strip_prefix("pasac") {
+            Some("") => Ok(Self::PASAC),
+            Some(rest) if rest.strip_prefix('-').is_some_and(suffix_ok) => Ok(Self {
+                kind: ControllerKind::Pasac,
+                name: intern(name),
+            }),
+            _ => Err(invalid(
+                "controller",
+                format!(
+                    "a PASAC row is named `pasac` or `pasac-<suffix>` (lowercase letters, digits,                      `-`, `_`), got `{name}`"
+                ),
+            )),
+        }
+    }
+
+    /// Which controller runs this row.
+    pub fn kind(self) -> ControllerKind {
+        self.kind
+    }
+
+    /// The row's name in result files and on the command line.
+    pub fn name(self) -> &'static str {
+        self.name
+    }
+
+    /// The name in tables and figures: the kind's label, with a named PASAC row's suffix
+    /// (`PASAC-tuned`).
+    pub fn label(self) -> String {
+        match self.name.strip_prefix("pasac") {
+            Some(rest) if self.kind == ControllerKind::Pasac => format!("PASAC{rest}"),
+            _ => self.kind.label().to_string(),
+        }
+    }
+}
+
+/// Row names live for the whole run: a few short strings, interned so that the key stays `Copy`.
+fn intern(name: &str) -> &'static str {
+    use std::collections::HashSet;
+    use std::sync::{Mutex, OnceLock};
+    static NAMES: OnceLock<Mutex<HashSet<&'static str>>> = OnceLock::new();
+    let mut set = NAMES
+        .get_or_init(Mutex::default)
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some(&s) = set.get(name) {
+        return s;
+    }
+    let s: &'static str = Box::leak(name.to_owned().into_boxed_str());
+    set.insert(s);
+    s
+}
+
+impl From<ControllerKind> for ControllerId {
+    fn from(kind: ControllerKind) -> Self {
+        Self::of(kind)
+    }
+}
+
+impl PartialOrd for ControllerId {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for ControllerId {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        (self.kind, self.name).cmp(&(other.kind, other.name))
+    }
+}
+
+impl fmt::Display for ControllerId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name)
+    }
+}
+
+impl FromStr for ControllerId {
+    type Err = EvalError;
+
+    /// A kind's name (or `mpc`), or a PASAC row's name.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s.starts_with("pasac") {
+            return Self::pasac(s);
+        }
+        s.parse::<ControllerKind>().map(Self::of)
+    }
+}
+
+impl Serialize for ControllerId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name)
+    }
+}
+
+impl<'de> Deserialize<'de> for ControllerId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// A traffic flow, veh/s, as a key: finite and non-negative, equal to another when both round
 /// to the same nano-veh/s (so that 0.1 + 0.2 and 0.3 are one density), ordered by value.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -194,6 +331,30 @@ mod tests {
             serde_json::to_string(&ControllerKind::Tlacc).unwrap(),
             "\"tlacc\""
         );
+    }
+
+    #[test]
+    fn pasac_rows_are_named_and_order_after_the_kind() {
+        let tuned: ControllerId = "pasac-tuned".parse().unwrap();
+        assert_eq!(tuned.kind(), ControllerKind::Pasac);
+        assert_eq!(tuned.label(), "PASAC-tuned");
+        assert_eq!(ControllerId::PASAC.label(), "PASAC");
+        assert_eq!(ControllerId::TLACC.label(), "MPC");
+        assert_eq!("mpc".parse::<ControllerId>().unwrap(), ControllerId::TLACC);
+        // Interned: parsing twice gives the same key.
+        assert_eq!("pasac-tuned".parse::<ControllerId>().unwrap(), tuned);
+        let mut v = vec![ControllerId::TLACC, tuned, ControllerId::PASAC];
+        v.sort();
+        assert_eq!(v, [ControllerId::PASAC, tuned, ControllerId::TLACC]);
+        assert_eq!(serde_json::to_string(&tuned).unwrap(), "\"pasac-tuned\"");
+        assert_eq!(
+            serde_json::from_str::<ControllerId>("\"tlacc\"").unwrap(),
+            ControllerId::TLACC
+        );
+        for bad in ["pasacx", "pasac-", "pasac-Tuned", "pasac-a b", "sac"] {
+            let e = bad.parse::<ControllerId>().unwrap_err().to_string();
+            assert!(e.contains(bad), "{bad}: {e}");
+        }
     }
 
     #[test]

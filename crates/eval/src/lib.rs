@@ -33,8 +33,9 @@ pub mod plots;
 pub mod record;
 pub mod report;
 pub mod reward;
+pub mod rows;
 pub mod runner;
 pub mod train;
 
 pub use error::{EvalError, Result};
-pub use keys::{ControllerKind, Density};
+pub use keys::{ControllerId, ControllerKind, Density};

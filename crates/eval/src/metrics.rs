@@ -16,7 +16,7 @@ use std::cmp::Ordering;
 
 use serde::{Deserialize, Serialize};
 
-use crate::keys::{ControllerKind, Density};
+use crate::keys::{ControllerId, Density};
 use crate::record::EpisodeResult;
 
 /// Why a metric could not be computed.
@@ -32,11 +32,11 @@ pub enum MetricsError {
     )]
     Mixed {
         /// Controller of the first input.
-        expected_controller: ControllerKind,
+        expected_controller: ControllerId,
         /// Density of the first input, veh/s.
         expected_density: Density,
         /// Controller of the offending input.
-        found_controller: ControllerKind,
+        found_controller: ControllerId,
         /// Density of the offending input, veh/s.
         found_density: Density,
     },
@@ -399,7 +399,7 @@ impl DecisionTimeStats {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The controller (as in [`EpisodeResult::controller`]).
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Episodes summarised.
@@ -595,7 +595,7 @@ impl Summary {
 /// Summaries of every (controller, density) pair present in `results`, in order of first
 /// appearance.
 pub fn summarize(results: &[EpisodeResult]) -> Vec<Summary> {
-    let mut groups: Vec<(ControllerKind, Density, Vec<&EpisodeResult>)> = Vec::new();
+    let mut groups: Vec<(ControllerId, Density, Vec<&EpisodeResult>)> = Vec::new();
     for r in results {
         match groups
             .iter_mut()
@@ -615,7 +615,7 @@ pub fn summarize(results: &[EpisodeResult]) -> Vec<Summary> {
 /// Find the summary of `controller` at `density`.
 pub fn find_summary(
     summaries: &[Summary],
-    controller: ControllerKind,
+    controller: ControllerId,
     density: Density,
 ) -> Option<&Summary> {
     summaries
@@ -650,9 +650,9 @@ pub enum IntervalUnit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PairedDifference {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// The controller it is compared with (the MPC).
-    pub baseline: ControllerKind,
+    pub baseline: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// The checkpoint of this row; `None` for a deterministic controller, or for the headline
@@ -673,7 +673,7 @@ pub struct PairedDifference {
 /// episode whose seed the baseline did not run at that density is left out.
 pub fn paired_differences(
     results: &[EpisodeResult],
-    baseline: ControllerKind,
+    baseline: ControllerId,
 ) -> Vec<PairedDifference> {
     let reference: std::collections::HashMap<(u64, Density), f64> = results
         .iter()
@@ -737,7 +737,7 @@ pub fn paired_differences(
 /// seeds when there is such a row, else the single row over episodes.
 pub fn headline_paired(
     paired: &[PairedDifference],
-    controller: ControllerKind,
+    controller: ControllerId,
     density: Density,
 ) -> Option<&PairedDifference> {
     let here = || {
@@ -763,7 +763,7 @@ pub fn headline_paired(
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeedAggregate {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Number of seeds (summaries) aggregated.
@@ -989,7 +989,7 @@ mod tests {
         eps[0].decision_ns = vec![1_000, 3_000];
         eps[1].decision_ns = vec![2_000];
         let s = Summary::from_episodes(&eps).unwrap();
-        assert_eq!(s.controller, ControllerKind::Pasac);
+        assert_eq!(s.controller, ControllerId::PASAC);
         assert_eq!(s.density.get(), 0.11);
         assert_eq!(s.episodes, 4);
         assert_eq!(s.collisions, 1);
@@ -1057,7 +1057,7 @@ mod tests {
         assert_eq!(s[0].reward.mean, -20.0);
         assert_eq!(s[0].lane_changes_total, 4);
         let d = |v| Density::new(v).unwrap();
-        let mpc = ControllerKind::Tlacc;
+        let mpc = ControllerId::TLACC;
         assert_eq!(find_summary(&s, mpc, d(0.11)).unwrap().reward.mean, -30.0);
         assert!(find_summary(&s, mpc, d(0.05)).is_none());
         assert!(summarize(&[]).is_empty());
@@ -1110,7 +1110,7 @@ mod tests {
             Err(MetricsError::Empty("summaries"))
         );
         let other = Summary {
-            controller: ControllerKind::Tlacc,
+            controller: ControllerId::TLACC,
             ..per_seed[0].clone()
         };
         assert!(SeedAggregate::from_summaries(&[per_seed[0].clone(), other]).is_err());

@@ -3,7 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::keys::{ControllerKind, Density};
+use crate::keys::{ControllerId, Density};
+use crate::reward::TermSums;
 
 /// The ego at one step (after the step's action was applied).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -34,7 +35,7 @@ pub struct StepRecord {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeResult {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Episode seed (same seed = same traffic for every controller).
@@ -62,6 +63,8 @@ pub struct EpisodeResult {
     pub min_lane_change_interval_s: Option<f64>,
     /// The checkpoint a learned controller was loaded from, if any.
     pub checkpoint: Option<String>,
+    /// The episode's reward by term (their sum is `total_reward`).
+    pub terms: TermSums,
     /// Wall time of each control decision, ns (for the compute-time table).
     pub decision_ns: Vec<u64>,
     /// The per-step trace, when recorded (for the figures).

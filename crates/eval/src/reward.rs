@@ -132,8 +132,16 @@ pub struct StepQuantities {
 pub struct RewardTerms {
     /// `-scale * w0 |dy|` (or 0 when skipped).
     pub lane_change: f64,
-    /// `-scale * (w1 |d_p - d_safe| + w2 |d_f - d_safe| + w3 |v - v_safe|)`.
+    /// `-scale * (w1 |d_p - d_safe| + w2 |d_f - d_safe| + w3 |v - v_safe|)`, computed as one sum
+    /// (the total is this, not the sum of its three parts below, which differ from it by
+    /// rounding only).
     pub tracking: f64,
+    /// The leader-gap part of `tracking`, `-scale * w1 f(d_p)`.
+    pub leader_gap: f64,
+    /// The follower-gap part, `-scale * w2 f(d_f)`.
+    pub follower_gap: f64,
+    /// The speed part, `-scale * w3 |v - v_safe|`.
+    pub speed: f64,
     /// `-scale * w4 |jerk|`.
     pub jerk: f64,
     /// The collision reward or 0.
@@ -144,6 +152,92 @@ impl RewardTerms {
     /// The total reward.
     pub fn total(&self) -> f64 {
         self.lane_change + self.tracking + self.jerk + self.collision
+    }
+}
+
+/// An episode's reward summed term by term: the six terms of eqs. (13)-(16). Their sum is the
+/// episode's total reward (to rounding, 1e-9 over an episode).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct TermSums {
+    /// Gap to the leader in the ego's lane, `w1`.
+    pub leader_gap: f64,
+    /// Gap to the follower in the ego's lane, `w2`.
+    pub follower_gap: f64,
+    /// Speed error, `w3`.
+    pub speed: f64,
+    /// Jerk, `w4`.
+    pub jerk: f64,
+    /// Lane changes, `w0`.
+    pub lane_change: f64,
+    /// The collision reward.
+    pub collision: f64,
+}
+
+impl TermSums {
+    /// The six terms' names, in the order of [`TermSums::values`].
+    pub const NAMES: [&'static str; 6] = [
+        "leader_gap",
+        "follower_gap",
+        "speed",
+        "jerk",
+        "lane_change",
+        "collision",
+    ];
+
+    /// Adds one step's terms.
+    pub fn add(&mut self, t: &RewardTerms) {
+        self.leader_gap += t.leader_gap;
+        self.follower_gap += t.follower_gap;
+        self.speed += t.speed;
+        self.jerk += t.jerk;
+        self.lane_change += t.lane_change;
+        self.collision += t.collision;
+    }
+
+    /// The six sums in [`TermSums::NAMES`]' order.
+    pub fn values(&self) -> [f64; 6] {
+        [
+            self.leader_gap,
+            self.follower_gap,
+            self.speed,
+            self.jerk,
+            self.lane_change,
+            self.collision,
+        ]
+    }
+
+    /// Their sum.
+    pub fn total(&self) -> f64 {
+        self.values().iter().sum()
+    }
+
+    /// The mean of each term over `sums`.
+    pub fn mean<'a>(sums: impl IntoIterator<Item = &'a TermSums>) -> TermSums {
+        let mut m = TermSums::default();
+        let mut n = 0usize;
+        for s in sums {
+            m.add_sums(s);
+            n += 1;
+        }
+        let k = 1.0 / n.max(1) as f64;
+        let [a, b, c, d, e, f] = m.values().map(|v| v * k);
+        TermSums {
+            leader_gap: a,
+            follower_gap: b,
+            speed: c,
+            jerk: d,
+            lane_change: e,
+            collision: f,
+        }
+    }
+
+    fn add_sums(&mut self, s: &TermSums) {
+        self.leader_gap += s.leader_gap;
+        self.follower_gap += s.follower_gap;
+        self.speed += s.speed;
+        self.jerk += s.jerk;
+        self.lane_change += s.lane_change;
+        self.collision += s.collision;
     }
 }
 
@@ -218,13 +312,20 @@ impl RewardConfig {
     pub fn terms(&self, q: &StepQuantities) -> RewardTerms {
         let w = &self.weights;
         let scale = self.scale(q.dt);
-        let tracking =
-            self.gap_term(w.w1, q.d_p) + self.gap_term(w.w2, q.d_f) + w.w3 * (q.v - w.v_safe).abs();
+        let (lead, follow, speed) = (
+            self.gap_term(w.w1, q.d_p),
+            self.gap_term(w.w2, q.d_f),
+            w.w3 * (q.v - w.v_safe).abs(),
+        );
+        let tracking = lead + follow + speed;
         let skip = self.skip_change_penalty_at_acc_spacing && q.d_p_before >= w.d_safe;
         let change = if skip { 0.0 } else { self.w0 * q.dy.abs() };
         RewardTerms {
             lane_change: -scale * change,
             tracking: -scale * tracking,
+            leader_gap: -scale * lead,
+            follower_gap: -scale * follow,
+            speed: -scale * speed,
             jerk: -scale * w.w4 * self.jerk_scale(q.dt) * q.jerk.abs(),
             collision: if q.collided { self.collision } else { 0.0 },
         }

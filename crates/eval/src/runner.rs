@@ -33,6 +33,7 @@ pub fn run_episode(
     let mut trace = record.then(Vec::new);
     let mut decision_ns = Vec::with_capacity(1024);
     let (mut total, mut speed_sum, mut steps, mut changes) = (0.0, 0.0, 0usize, 0usize);
+    let mut terms = crate::reward::TermSums::default();
     let (mut jerk_sq, mut cap_interventions) = (0.0, 0usize);
     let (mut last_change, mut min_interval): (Option<f64>, Option<f64>) = (None, None);
     let (collided, truncated) = loop {
@@ -42,6 +43,7 @@ pub fn run_episode(
         let step = env.step(action)?;
         obs = step.obs;
         total += step.reward;
+        terms.add(&step.info.terms);
         speed_sum += obs.v_ego;
         steps += 1;
         changes += usize::from(step.info.lane_changed);
@@ -78,7 +80,7 @@ pub fn run_episode(
     };
     let passed_leader = env.passed_initial_leader()?;
     Ok(EpisodeResult {
-        controller: ctrl.kind(),
+        controller: ctrl.kind().into(),
         density: Density::new(env.config().sim.flow.rate)?,
         seed,
         steps,
@@ -92,6 +94,7 @@ pub fn run_episode(
         cap_interventions,
         min_lane_change_interval_s: min_interval,
         checkpoint: None,
+        terms,
         decision_ns,
         trace,
     })

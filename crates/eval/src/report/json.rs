@@ -56,7 +56,7 @@ pub struct Settings {
     /// Traffic densities evaluated, veh/s.
     pub densities: Vec<Density>,
     /// Controllers evaluated.
-    pub controllers: Vec<ControllerKind>,
+    pub controllers: Vec<ControllerId>,
     /// Name of the burn backend PASAC ran on.
     pub backend: String,
     /// The traffic simulator (`embedded` or `sumo`).
@@ -80,7 +80,7 @@ pub struct Settings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRow {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Episode seed.
@@ -117,6 +117,10 @@ pub struct EpisodeRow {
     /// SHA-256 of that checkpoint file (as in [`Settings::checkpoints`]).
     #[serde(default)]
     pub checkpoint_sha256: Option<String>,
+    /// The episode's reward by term, summing to `total_reward` (`null` in files written before
+    /// the split existed).
+    #[serde(default)]
+    pub reward_terms: Option<crate::reward::TermSums>,
 }
 
 impl From<&EpisodeResult> for EpisodeRow {
@@ -138,6 +142,7 @@ impl From<&EpisodeResult> for EpisodeRow {
             min_lane_change_interval_s: e.min_lane_change_interval_s,
             checkpoint: e.checkpoint.clone(),
             checkpoint_sha256: None,
+            reward_terms: Some(e.terms),
         }
     }
 }
@@ -267,7 +272,7 @@ pub struct Timings {
     /// Per-decision compute time per controller.
     pub compute_time: Vec<ComputeRow>,
     /// `(controller, density, decision times)` per summary.
-    pub decision_time: Vec<(ControllerKind, Density, Option<DecisionTimeStats>)>,
+    pub decision_time: Vec<(ControllerId, Density, Option<DecisionTimeStats>)>,
 }
 
 /// Write `results` as pretty-printed JSON to `path`.

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::keys::{ControllerKind, Density};
+use crate::keys::{ControllerId, Density};
 use crate::metrics::{
     DecisionTimeStats, IntervalUnit, PairedDifference, SeedAggregate, Summary, find_summary,
     headline_paired, paired_differences, reward_difference_pct, summarize, wilson_interval,
@@ -60,7 +60,7 @@ pub const TABLE3_DENSITY: Density = Density::known(0.11);
 /// The generalisation densities of the paper's Table 4, veh/s.
 pub const TABLE4_DENSITIES: [Density; 2] = [Density::known(0.05), Density::known(0.20)];
 /// The MPC baseline the reward difference is measured against.
-pub const MPC_CONTROLLER: ControllerKind = ControllerKind::Tlacc;
+pub const MPC_CONTROLLER: ControllerId = ControllerId::TLACC;
 /// Version of the [`ResultsFile`] layout (bumped on incompatible changes).
 pub const RESULTS_SCHEMA_VERSION: u32 = 3;
 
@@ -80,7 +80,7 @@ pub use text::*;
 mod tests {
     use super::*;
 
-    fn k(name: &str) -> ControllerKind {
+    fn k(name: &str) -> ControllerId {
         name.parse().unwrap()
     }
 

@@ -14,7 +14,7 @@ pub struct PaperRow {
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Our controller for the paper's row (PASAC, or TLACC for its MPC).
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Collision rate, percent.
     pub collision_pct: f64,
     /// Average speed, m/s.
@@ -34,7 +34,7 @@ pub struct PaperRow {
 pub(super) const fn paper(
     table: u8,
     density: f64,
-    controller: ControllerKind,
+    controller: ControllerId,
     collision_pct: f64,
     avg_speed: f64,
     lane_changes: usize,
@@ -58,14 +58,14 @@ pub static PAPER_TABLE3: [PaperRow; 2] = [
     paper(
         3,
         0.11,
-        ControllerKind::Pasac,
+        ControllerId::PASAC,
         0.0,
         14.34,
         34,
         -27.73,
         27.90,
     ),
-    paper(3, 0.11, ControllerKind::Tlacc, 0.0, 13.95, 25, -38.46, 0.0),
+    paper(3, 0.11, ControllerId::TLACC, 0.0, 13.95, 25, -38.46, 0.0),
 ];
 
 /// The paper's Table 4 (0.05 and 0.20 veh/s): PASAC and MPC at each.
@@ -73,31 +73,31 @@ pub static PAPER_TABLE4: [PaperRow; 4] = [
     paper(
         4,
         0.05,
-        ControllerKind::Pasac,
+        ControllerId::PASAC,
         0.0,
         14.40,
         24,
         -25.74,
         29.78,
     ),
-    paper(4, 0.05, ControllerKind::Tlacc, 0.0, 13.97, 19, -36.66, 0.0),
+    paper(4, 0.05, ControllerId::TLACC, 0.0, 13.97, 19, -36.66, 0.0),
     paper(
         4,
         0.20,
-        ControllerKind::Pasac,
+        ControllerId::PASAC,
         0.2,
         14.25,
         46,
         -27.53,
         30.63,
     ),
-    paper(4, 0.20, ControllerKind::Tlacc, 0.0, 13.92, 33, -39.69, 0.0),
+    paper(4, 0.20, ControllerId::TLACC, 0.0, 13.92, 33, -39.69, 0.0),
 ];
 
 /// The paper's row for `controller` at `density`, if the paper reports one.
-pub fn paper_row(controller: ControllerKind, density: Density) -> Option<&'static PaperRow> {
+pub fn paper_row(controller: ControllerId, density: Density) -> Option<&'static PaperRow> {
     PAPER_TABLE3
         .iter()
         .chain(PAPER_TABLE4.iter())
-        .find(|r| r.controller == controller && r.density == density)
+        .find(|r| r.controller.kind() == controller.kind() && r.density == density)
 }

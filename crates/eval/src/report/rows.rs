@@ -24,7 +24,7 @@ pub struct TableRow {
     /// Traffic flow, veh/s.
     pub density: Density,
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// `ours` or `paper`.
     pub source: RowSource,
     /// Test episodes (empty for paper rows: the paper used 100).
@@ -74,7 +74,7 @@ pub struct TableRow {
 #[derive(Debug, Clone, PartialEq)]
 pub struct TableOptions {
     /// Controller the reward difference is measured against (default [`MPC_CONTROLLER`]).
-    pub baseline: ControllerKind,
+    pub baseline: ControllerId,
     /// Add the paper's row after each of ours where the paper has one (default `true`).
     pub with_paper: bool,
     /// Paired differences against `baseline` to show ([`paired_differences`]; default none).
@@ -198,7 +198,7 @@ pub fn table_rows(
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ComputeRow {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Statistics of its decision times.
     pub stats: DecisionTimeStats,
 }
@@ -206,8 +206,10 @@ pub struct ComputeRow {
 /// One [`ComputeRow`] per controller that recorded decision times, pooled over densities,
 /// ordered PASAC, MPC, ACC, rule-based.
 pub fn compute_rows(results: &[EpisodeResult]) -> Vec<ComputeRow> {
-    ControllerKind::ALL
-        .into_iter()
+    let mut ids: Vec<ControllerId> = results.iter().map(|r| r.controller).collect();
+    ids.sort();
+    ids.dedup();
+    ids.into_iter()
         .filter_map(|kind| {
             DecisionTimeStats::from_episodes(results.iter().filter(|r| r.controller == kind)).map(
                 |stats| ComputeRow {
@@ -229,7 +231,7 @@ pub fn compute_rows(results: &[EpisodeResult]) -> Vec<ComputeRow> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CollisionRow {
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: ControllerId,
     /// Traffic flow, veh/s.
     pub density: Density,
     /// Episodes run.

@@ -1,6 +1,7 @@
 //! The tables as aligned text.
 
 use super::*;
+use crate::reward::TermSums;
 
 // ---------------------------------------------------------------------------------------------
 // Aligned text
@@ -397,6 +398,62 @@ pub fn render_collision_table(rows: &[CollisionRow]) -> String {
             format!("{:.2}", r.rate_pct),
             format!("[{:.2}, {:.2}]", r.ci_low_pct, r.ci_high_pct),
         ]);
+    }
+    t.render()
+}
+
+/// The mean episode reward by term for every controller row and density (PASAC rows pooled over
+/// their training seeds), with each row's gap to the MPC in its total: the table that says which
+/// term a gap comes from.
+pub fn render_terms_table(results: &[EpisodeResult]) -> String {
+    let mut keys: Vec<(Density, ControllerId)> =
+        results.iter().map(|r| (r.density, r.controller)).collect();
+    keys.sort();
+    keys.dedup();
+    let mean = |d: Density, c: ControllerId| {
+        TermSums::mean(
+            results
+                .iter()
+                .filter(|r| r.density == d && r.controller == c)
+                .map(|r| &r.terms),
+        )
+    };
+    let mut t = TextTable::new(
+        &[
+            "Density (veh/s)",
+            "Controller",
+            "Leader gap",
+            "Follower gap",
+            "Speed",
+            "Jerk",
+            "Lane change",
+            "Collision",
+            "Total",
+            "Total - MPC",
+        ],
+        &[
+            Align::Right,
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ],
+    );
+    for &(d, c) in &keys {
+        let m = mean(d, c);
+        let mpc = keys
+            .contains(&(d, super::MPC_CONTROLLER))
+            .then(|| mean(d, super::MPC_CONTROLLER).total());
+        let mut row = vec![format!("{:.2}", d), c.label()];
+        row.extend(m.values().iter().map(|v| format!("{v:.2}")));
+        row.push(format!("{:.2}", m.total()));
+        row.push(mpc.map_or("-".into(), |x| format!("{:+.2}", m.total() - x)));
+        t.row(row);
     }
     t.render()
 }
