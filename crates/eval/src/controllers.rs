@@ -11,6 +11,7 @@ use crate::env::{Action, EnvConfig, FirstInputBound, OBS_DIM, ObsScale, Observat
 use crate::error::{EvalError, Result, invalid};
 use crate::keys::ControllerKind;
 use crate::reward::RewardConfig;
+use crate::train::ActionReading;
 
 /// A lane-change controller: an observation in, a hybrid action out.
 pub trait Controller {
@@ -330,6 +331,8 @@ impl Controller for RuleController {
 pub struct PasacController {
     agent: Agent,
     scale: ObsScale,
+    reading: ActionReading,
+    env: EnvConfig,
     action: HybridAction,
 }
 
@@ -344,6 +347,7 @@ impl PasacController {
         let mut this = Self::from_agent(agent, env)?;
         if let Some(cfg) = crate::train::trained_config(path)? {
             this.scale = cfg.env.obs;
+            this.reading = cfg.action;
         }
         Ok(this)
     }
@@ -351,6 +355,11 @@ impl PasacController {
     /// The observation reading the policy is fed with.
     pub fn obs_scale(&self) -> &ObsScale {
         &self.scale
+    }
+
+    /// What the policy's continuous action means (from its `train_config.json`).
+    pub fn action_reading(&self) -> ActionReading {
+        self.reading
     }
 
     /// The agent (for probing its critics).
@@ -381,6 +390,8 @@ impl PasacController {
         Ok(Self {
             agent,
             scale: env.obs,
+            reading: ActionReading::Accel,
+            env: *env,
             action,
         })
     }
@@ -393,7 +404,8 @@ impl Controller for PasacController {
     fn act(&mut self, obs: &Observation) -> Result<Action> {
         let x = obs.normalized(&self.scale);
         self.agent.act_deterministic_into(&x, &mut self.action)?;
-        let accel = f64::from(self.action.continuous[0]);
+        let u = f64::from(self.action.continuous[0]);
+        let accel = self.reading.accel(u, obs.a_ego, &self.env);
         if !accel.is_finite() {
             return Err(EvalError::Invalid {
                 field: "pasac action",

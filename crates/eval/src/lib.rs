@@ -30,6 +30,7 @@ pub mod error;
 pub mod keys;
 pub mod metrics;
 pub mod plots;
+pub mod probe;
 pub mod record;
 pub mod report;
 pub mod reward;

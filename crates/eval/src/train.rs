@@ -46,6 +46,64 @@ pub struct TrainConfig {
     /// Omitted from `train_config.json` while 1.
     #[serde(skip_serializing_if = "is_one")]
     pub reward_scale: f64,
+    /// What the learner's continuous action means ([`ActionReading`]). Default: the commanded
+    /// acceleration (eq. 12). Omitted from `train_config.json` while the default; it travels with
+    /// the checkpoint there, and [`crate::controllers::PasacController::load`] reads it.
+    #[serde(skip_serializing_if = "ActionReading::is_default")]
+    pub action: ActionReading,
+}
+
+/// What the learner's continuous action means. Only the learner sees it: the environment is
+/// always commanded an acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActionReading {
+    /// The acceleration itself, in `[a_min, a_max]` (eq. 12; the default).
+    #[default]
+    Accel,
+    /// The change of acceleration from the ego's current one, in `[-max_change, max_change]`
+    /// m/s² per step: the command is `a_ego + u`, clipped to `[a_min, a_max]`. The jerk term is
+    /// then proportional to the action's size, and holding a speed is the action 0. In TOML:
+    /// `action = { accel_change = { max_change = 0.5 } }`.
+    AccelChange {
+        /// The largest change per step, m/s² (> 0).
+        max_change: f64,
+    },
+}
+
+impl ActionReading {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The bound of the learner's continuous action for the environment `env`.
+    pub fn bound(&self, env: &EnvConfig) -> (f64, f64) {
+        match *self {
+            Self::Accel => (env.sim.ego.a_min, env.sim.ego.a_max),
+            Self::AccelChange { max_change } => (-max_change, max_change),
+        }
+    }
+
+    /// The acceleration commanded for the learner's action `u` when the ego accelerates at
+    /// `a_ego`, m/s².
+    pub fn accel(&self, u: f64, a_ego: f64, env: &EnvConfig) -> f64 {
+        match self {
+            Self::Accel => u,
+            Self::AccelChange { .. } => (a_ego + u).clamp(env.sim.ego.a_min, env.sim.ego.a_max),
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if let Self::AccelChange { max_change } = *self
+            && !(max_change.is_finite() && max_change > 0.0)
+        {
+            return Err(invalid(
+                "action.accel_change.max_change",
+                format!("must be finite and > 0, got {max_change}"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 fn is_one(x: &f64) -> bool {
@@ -65,10 +123,8 @@ impl TrainConfig {
                 format!("must be finite and > 0, got {}", self.reward_scale),
             ));
         }
-        if self.steps == 0 {
-            return Err(invalid("steps", "must be at least 1"));
-        }
-        Ok(())
+        self.action.validate()
+
     }
 }
 
@@ -82,6 +138,7 @@ impl Default for TrainConfig {
             pasac: PasacConfig::default(),
             bootstrap_at_road_end: true,
             reward_scale: 1.0,
+            action: ActionReading::Accel,
         }
     }
 }
@@ -89,8 +146,14 @@ impl Default for TrainConfig {
 /// The paper's hybrid action space: `{keep, change}` with one shared acceleration in
 /// `[a_min, a_max]`.
 pub fn action_space(env: &EnvConfig) -> Result<HybridActionSpace> {
-    let b = Bound::new(env.sim.ego.a_min as f32, env.sim.ego.a_max as f32);
-    HybridActionSpace::new(2, vec![b], Vec::new())
+    learner_action_space(env, &ActionReading::Accel)
+}
+
+/// The learner's hybrid action space under `reading`: `{keep, change}` with one shared
+/// continuous action in [`ActionReading::bound`].
+pub fn learner_action_space(env: &EnvConfig, reading: &ActionReading) -> Result<HybridActionSpace> {
+    let (lo, hi) = reading.bound(env);
+    HybridActionSpace::new(2, vec![Bound::new(lo as f32, hi as f32)], Vec::new())
         .map_err(|e| invalid("action space", e.to_string()))
 }
 
@@ -160,6 +223,7 @@ pub struct PasacEnv {
     env: LaneChangeEnv,
     bootstrap_at_road_end: bool,
     reward_scale: f64,
+    action: ActionReading,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -174,6 +238,7 @@ impl PasacEnv {
             env,
             bootstrap_at_road_end,
             reward_scale: 1.0,
+            action: ActionReading::Accel,
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -183,6 +248,12 @@ impl PasacEnv {
     /// Multiplies every reward handed to the learner by `factor` ([`TrainConfig::reward_scale`]).
     pub fn with_reward_scale(mut self, factor: f64) -> Self {
         self.reward_scale = factor;
+        self
+    }
+
+    /// Reads the learner's continuous action as `reading` says ([`TrainConfig::action`]).
+    pub fn with_action_reading(mut self, reading: ActionReading) -> Self {
+        self.action = reading;
         self
     }
 
@@ -209,8 +280,12 @@ impl pasac::Environment for PasacEnv {
     }
 
     fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> Result<StepOutcome> {
+        let u = f64::from(action.continuous[0]);
+        let accel = self
+            .action
+            .accel(u, self.env.observation().a_ego, self.env.config());
         let s = self.env.step(Action {
-            accel: f64::from(action.continuous[0]),
+            accel,
             change_lane: action.discrete == 1,
         })?;
         next_obs.copy_from_slice(&s.obs.normalized(&self.env.config().obs));
@@ -269,14 +344,16 @@ pub fn train_until(
     let mut agent = Agent::new(
         cfg.pasac.clone(),
         OBS_DIM,
-        action_space(&cfg.env)?,
+        learner_action_space(&cfg.env, &cfg.action)?,
         device,
         cfg.seed,
     )?;
     let log_path = out.join("train_log.csv");
     let mut log = csv::Writer::from_writer(File::create(&log_path).map_err(io(&log_path))?);
     let env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
-    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end).with_reward_scale(cfg.reward_scale);
+    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end)
+        .with_reward_scale(cfg.reward_scale)
+        .with_action_reading(cfg.action);
     let finished = env.finished.clone();
     let mut means = Means::default();
     let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);

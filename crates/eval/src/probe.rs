@@ -1,0 +1,157 @@
+//! Probing a controller where the task is simplest, the empty road: what PASAC's critics think of
+//! the set speed (V and Q swept over the ego's speed and the acceleration, and the greedy action
+//! along the sweep), and where a controller's closed loop settles from 1 m/s below and above it.
+//! `cargo run --release --example probe` prints both.
+
+use pasac::HybridAction;
+
+use crate::controllers::{Controller, PasacController};
+use crate::env::{EnvConfig, LaneChangeEnv, Observation};
+use crate::error::Result;
+use crate::train::ActionReading;
+use traffic_sim::StartProtocol;
+
+/// The empty road: no traffic (flow 0, so the warm-up leaves the road empty), the ego alone at
+/// `speed` m/s, under `base`'s road, reward and safety checks.
+pub fn empty_road(base: &EnvConfig, speed: f64) -> EnvConfig {
+    let mut cfg = *base;
+    cfg.sim.flow.rate = 0.0;
+    cfg.scenario.start = StartProtocol::Traffic;
+    cfg.scenario.ego_speed = speed;
+    cfg
+}
+
+/// The observation of the ego alone on the empty road at `speed` with acceleration `accel`: what
+/// the environment reports there (every neighbour absent, at the sensing range).
+pub fn free_road_observation(base: &EnvConfig, speed: f64, accel: f64) -> Result<Observation> {
+    let env = LaneChangeEnv::new(empty_road(base, speed), 1)?;
+    let mut obs = env.observation();
+    obs.a_ego = accel;
+    obs.jerk = 0.0;
+    Ok(obs)
+}
+
+/// One speed of the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRow {
+    /// Ego speed, m/s.
+    pub speed: f64,
+    /// `V(s)` on the free road with `a_ego = 0`.
+    pub value: f32,
+    /// `min_i Q_i(s, (w, a))` at each acceleration `a` of the sweep, with `w` the greedy
+    /// policy's discrete weights there (its lane choice).
+    pub q_keep: Vec<f32>,
+    /// The greedy policy's acceleration, m/s².
+    pub greedy_accel: f64,
+    /// Whether the greedy policy asks to change lanes.
+    pub greedy_change: bool,
+}
+
+/// V, Q over `accels` (keep lane) and the greedy action at each of `speeds` on the free road
+/// with `a_ego = 0`, for a PASAC controller (fed as it was trained: its observation reading and
+/// its action reading).
+pub fn sweep(
+    pasac: &mut PasacController,
+    base: &EnvConfig,
+    speeds: &[f64],
+    accels: &[f64],
+) -> Result<Vec<SweepRow>> {
+    let mut rows = Vec::with_capacity(speeds.len());
+    let mut q = Vec::new();
+    for &v in speeds {
+        let obs = free_road_observation(base, v, 0.0)?;
+        let x = obs.normalized(pasac.obs_scale());
+        let reading = pasac.action_reading();
+        let value = pasac.agent_mut().state_value(&x)?;
+        let greedy = pasac.agent_mut().act_deterministic(&x)?;
+        let mut q_keep = Vec::with_capacity(accels.len());
+        for &a in accels {
+            let u = match reading {
+                ActionReading::Accel => a,
+                ActionReading::AccelChange { .. } => a - obs.a_ego,
+            };
+            // The greedy weights with the swept acceleration: the critics' view of "this lane
+            // choice, that acceleration".
+            let action = HybridAction {
+                continuous: vec![u as f32],
+                ..greedy.clone()
+            };
+            pasac.agent_mut().q_values_into(&x, &action, &mut q)?;
+            q_keep.push(q.iter().copied().fold(f32::INFINITY, f32::min));
+        }
+        let greedy_env = pasac.act(&obs)?;
+        rows.push(SweepRow {
+            speed: v,
+            value,
+            q_keep,
+            greedy_accel: greedy_env.accel,
+            greedy_change: greedy_env.change_lane,
+        });
+    }
+    Ok(rows)
+}
+
+/// How a closed loop settled on the empty road.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settling {
+    /// Initial speed, m/s.
+    pub from: f64,
+    /// Speed at every step, m/s (after the step).
+    pub speeds: Vec<f64>,
+    /// Mean speed over the last 10 s, m/s.
+    pub settled_speed: f64,
+    /// The first time after which the speed stays within `tolerance` of `target` to the end,
+    /// s (`None`: it never does).
+    pub settle_time: Option<f64>,
+}
+
+impl Settling {
+    /// The largest deviation from `target` from `after` seconds on, m/s.
+    pub fn max_deviation_after(&self, target: f64, after: f64, dt: f64) -> f64 {
+        let skip = (after / dt).round() as usize;
+        self.speeds
+            .iter()
+            .skip(skip)
+            .map(|v| (v - target).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Drives `ctrl` on the empty road from `from` m/s to the road end (or the time limit) and
+/// reports where it settles relative to `target` within `tolerance`.
+pub fn settle(
+    ctrl: &mut dyn Controller,
+    base: &EnvConfig,
+    from: f64,
+    target: f64,
+    tolerance: f64,
+) -> Result<Settling> {
+    let cfg = empty_road(base, from);
+    let mut env = LaneChangeEnv::new(cfg, 1)?;
+    ctrl.reset();
+    let mut obs = env.observation();
+    let mut speeds = Vec::new();
+    loop {
+        let s = env.step(ctrl.act(&obs)?)?;
+        obs = s.obs;
+        speeds.push(obs.v_ego);
+        if s.terminated || s.truncated {
+            break;
+        }
+    }
+    let dt = cfg.sim.dt;
+    let last = ((10.0 / dt).round() as usize).min(speeds.len()).max(1);
+    let settled_speed = speeds[speeds.len() - last..].iter().sum::<f64>() / last as f64;
+    let outside = speeds.iter().rposition(|v| (v - target).abs() > tolerance);
+    let settle_time = match outside {
+        None => Some(0.0),
+        Some(i) if i + 1 < speeds.len() => Some((i + 1) as f64 * dt),
+        Some(_) => None,
+    };
+    Ok(Settling {
+        from,
+        speeds,
+        settled_speed,
+        settle_time,
+    })
+}
