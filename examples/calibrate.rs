@@ -38,10 +38,10 @@ use clap::Parser;
 use lanechange::eval::controllers::{self, Controller, TlaccController};
 use lanechange::eval::env::{EnvConfig, FirstInputBound, LaneChangeEnv};
 use lanechange::eval::metrics::Summary;
-use lanechange::eval::report::{TABLE3_DENSITY, paper_row};
-use lanechange::eval::reward::GapCost;
+use lanechange::eval::report::{PaperRow, TABLE3_DENSITY, paper_row};
+use lanechange::eval::reward::{GapCost, RewardConfig};
 use lanechange::eval::runner::{episode_seed, run_episodes};
-use lanechange::eval::{ControllerKind, Density};
+use lanechange::eval::{ControllerId, ControllerKind, Density};
 use lanechange::traffic_sim::{LeaderDesiredSpeed, StartProtocol};
 
 #[derive(Parser)]
@@ -215,6 +215,31 @@ struct Row {
     paper_lane_changes: f64,
     /// See [`score`].
     score: f64,
+    /// The reward scale (per second) at which this setting's TLACC cost (collisions aside)
+    /// equals the paper's MPC cost at the row's density: the reading scaled as the default is.
+    scale_to_paper_mpc: f64,
+    /// At that scale, the least cost ([`RewardConfig::cost_lower_bound`]) of an episode with the
+    /// paper's PASAC row's speed and lane changes at this density, and its published cost.
+    bound_paper_pasac: f64,
+    paper_pasac_cost: f64,
+    /// The same for the paper's MPC row.
+    bound_paper_mpc: f64,
+    paper_mpc_cost: f64,
+    /// Both paper rows' published costs are at least their bounds under this reading.
+    paper_rows_reachable: bool,
+    /// TLACC meets issue 11's gates in this setting ([`meets_gates`]).
+    tlacc_gates: bool,
+}
+
+/// Issue 11's gates on TLACC: no collision, the paper's MPC speed within 0.3 m/s, the cap
+/// changing at most 1% of commands, at most 10% of the figure protocol's episodes above
+/// [`ROUGH_JERK_RMS`], and Figure 6's change into the free lane before the gap reaches d_safe.
+fn meets_gates(r: &Row) -> bool {
+    r.collisions == 0
+        && (r.avg_speed - r.paper_speed).abs() <= 0.3
+        && r.cap_intervention_rate <= 0.01
+        && r.figure_rough_share <= 0.10
+        && r.free_lane_change_gap.is_some_and(|g| g > 25.0)
 }
 
 /// An episode whose jerk RMS exceeds this is not Figure 5's "smooth motion", m/s³ (issue 11's
@@ -294,7 +319,29 @@ fn evaluate(
     // The figure protocol's own row is its own reference.
     let figure_rough_share =
         figure_rough_share.unwrap_or(rough_episodes as f64 / res.len().max(1) as f64);
-    Ok(Row {
+    // Table 3's consistency with eq. 15 under this reading: scale it so that TLACC costs what the
+    // paper's MPC costs here, then bound the paper's rows from their own figures.
+    let collision_part = env.reward.collision * s.collisions as f64 / s.episodes.max(1) as f64;
+    let scale_to_paper_mpc =
+        env.reward.scale_per_s * paper.reward / (s.reward.mean - collision_part);
+    let scaled = RewardConfig {
+        scale_per_s: scale_to_paper_mpc,
+        ..env.reward
+    };
+    let distance = env.sim.road.length - env.scenario.ego_position;
+    let bound = |p: &PaperRow| {
+        scaled.cost_lower_bound(
+            p.avg_speed,
+            p.lane_changes as f64 / 100.0,
+            distance,
+            env.sim.road.lane_width,
+            env.sim.dt,
+        )
+    };
+    let pasac =
+        paper_row(ControllerId::PASAC, key).ok_or(format!("no paper PASAC row at {density}"))?;
+    let (bound_paper_pasac, bound_paper_mpc) = (bound(pasac), bound(paper));
+    let mut row = Row {
         gap_cost: labels.0,
         first_input: labels.1,
         min_change_interval_s: env.mpc.min_change_interval_s,
@@ -326,7 +373,17 @@ fn evaluate(
             figure_rough_share,
             free_lane_change_gap,
         ),
-    })
+        scale_to_paper_mpc,
+        bound_paper_pasac,
+        paper_pasac_cost: -pasac.reward,
+        bound_paper_mpc,
+        paper_mpc_cost: -paper.reward,
+        paper_rows_reachable: -pasac.reward >= bound_paper_pasac
+            && -paper.reward >= bound_paper_mpc,
+        tlacc_gates: false,
+    };
+    row.tlacc_gates = meets_gates(&row);
+    Ok(row)
 }
 
 fn run(args: &Args) -> Result<(), String> {

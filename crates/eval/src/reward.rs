@@ -331,6 +331,32 @@ impl RewardConfig {
         }
     }
 
+    /// A lower bound on the cost (a positive number) of an episode that drives `distance` metres
+    /// at a mean speed of `mean_speed` m/s with `lane_changes` changes of `lane_width` m, steps
+    /// of `dt`, from those figures alone: the speed term is at least `scale_per_s * w3 * distance
+    /// * |mean_speed - v_safe| / mean_speed` (Jensen: the mean of `|v - v_safe|` over the
+    /// episode's `distance / (mean_speed dt)` steps is at least `|mean_speed - v_safe|`; `dt`
+    /// cancels), and each change costs `scale(dt) * w0 * lane_width` unless the skip rule
+    /// ([`RewardConfig::skip_change_penalty_at_acc_spacing`]) may waive it. Every other term is
+    /// at least 0. A published row whose cost is below this bound cannot come from this reward.
+    pub fn cost_lower_bound(
+        &self,
+        mean_speed: f64,
+        lane_changes: f64,
+        distance: f64,
+        lane_width: f64,
+        dt: f64,
+    ) -> f64 {
+        let w = &self.weights;
+        let speed = self.scale_per_s * w.w3 * distance * (mean_speed - w.v_safe).abs() / mean_speed;
+        let change = if self.skip_change_penalty_at_acc_spacing {
+            0.0
+        } else {
+            self.scale(dt) * self.w0 * lane_width * lane_changes
+        };
+        speed + change
+    }
+
     /// The MPC configuration on the reward's scale: the same weights and gap reading, every cost
     /// term (the soft gap penalty `rho` included) multiplied by [`RewardConfig::scale`], at step
     /// `dt`, with the ego's acceleration bounds.
@@ -375,6 +401,24 @@ impl RewardConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_paper_pasac_row_costs_at_least_95_under_the_default_reading() {
+        // By hand: 4.45 * 0.72 * 950 * (14.34 - 13.89) / 14.34 = 95.52 for speed, and 0.34
+        // changes * 4.45 * 0.1 * 3.13 * 3.2 = 1.52 for the lane changes: 97.04 > 27.73.
+        let r = RewardConfig::default();
+        let b = r.cost_lower_bound(14.34, 0.34, 950.0, 3.2, 0.1);
+        assert!((b - 97.04).abs() < 0.01, "{b}");
+        // The paper's MPC row (13.95 m/s, 0.25 changes): 13.08 + 1.11 = 14.20 < 38.46.
+        let m = r.cost_lower_bound(13.95, 0.25, 950.0, 3.2, 0.1);
+        assert!((m - 14.20).abs() < 0.01, "{m}");
+        let skip = RewardConfig {
+            skip_change_penalty_at_acc_spacing: true,
+            ..r
+        };
+        assert!((skip.cost_lower_bound(14.34, 0.34, 950.0, 3.2, 0.1) - 95.52).abs() < 0.01);
+    }
+
 
     fn q(d_p: f64, d_f: f64, v: f64, jerk: f64, dy: f64, d_p_before: f64) -> StepQuantities {
         StepQuantities {
