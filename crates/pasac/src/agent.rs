@@ -142,6 +142,9 @@ pub struct Agent {
     host_logp_const: Vec<f32>,
     /// Per row, the noise part of log pi over the continuous parameters and over the weights.
     host_logp_const_heads: Vec<f32>,
+    /// Under `n_step > 1`: the episode's last steps not yet stored, `(obs, encoded action,
+    /// reward)`, oldest first.
+    pending: std::collections::VecDeque<(Vec<f32>, Vec<f32>, f32)>,
     /// The critic's view of actions under `CriticInput::Executed` / `ExecutedCode` (`None`:
     /// the raw output).
     executed_view: Option<ExecutedView>,
@@ -266,6 +269,7 @@ impl Agent {
             host_eps: Vec::new(),
             host_logp_const: Vec::new(),
             host_logp_const_heads: Vec::new(),
+            pending: std::collections::VecDeque::new(),
             executed_view: ExecutedView::new(
                 config.critic_input,
                 &action_space,
@@ -577,6 +581,9 @@ impl Agent {
     /// reward or the action holds a non-finite value; nothing is stored then and the step is
     /// not counted.
     pub fn observe(&mut self, t: Transition<'_, HybridAction>) -> Result<(), DataError> {
+        if self.config.n_step > 1 {
+            return self.observe_n_step(t);
+        }
         let mut unit = std::mem::take(&mut self.unit);
         let stored = self.space.encode_into(t.action, &mut unit).and_then(|()| {
             self.buffer.push(Transition {
@@ -590,6 +597,44 @@ impl Agent {
         });
         self.unit = unit;
         stored?;
+        self.env_steps += 1;
+        Ok(())
+    }
+
+    /// [`observe`](Self::observe) under `n_step > 1`: the step waits in `pending` until `n`
+    /// steps (or the episode's end) follow it, then goes to the replay as an n-step return.
+    fn observe_n_step(&mut self, t: Transition<'_, HybridAction>) -> Result<(), DataError> {
+        let mut unit = vec![0.0; self.act_dim];
+        self.space.encode_into(t.action, &mut unit)?;
+        check_finite("observation", t.obs)?;
+        check_finite("next observation", t.next_obs)?;
+        check_finite("reward", &[t.reward])?;
+        self.pending.push_back((t.obs.to_vec(), unit, t.reward));
+        let (n, gamma) = (self.config.n_step, self.config.gamma);
+        let ended = t.terminated || t.truncated;
+        while self.pending.len() == n || (ended && !self.pending.is_empty()) {
+            let k = self.pending.len();
+            let ret = self
+                .pending
+                .iter()
+                .rev()
+                .fold(0.0f32, |acc, (_, _, r)| r + gamma * acc);
+            let (obs, action, _) = self.pending.pop_front().expect("non-empty");
+            self.buffer.push_n_step(
+                Transition {
+                    obs: &obs,
+                    action: &action[..],
+                    reward: ret,
+                    next_obs: t.next_obs,
+                    terminated: t.terminated,
+                    truncated: t.truncated,
+                },
+                gamma.powi(k as i32 - 1),
+            )?;
+            if !ended {
+                break;
+            }
+        }
         self.env_steps += 1;
         Ok(())
     }

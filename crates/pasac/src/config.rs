@@ -146,6 +146,17 @@ pub struct PasacConfig {
     /// continuous parameters' alone (default minus their number). Omitted while `None`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_entropy_discrete: Option<f32>,
+    /// Steps per stored transition: the replay holds `n`-step returns `r_t + gamma r_{t+1} + ...
+    /// + gamma^(n-1) r_{t+n-1}`, bootstrapped with `gamma^n V(s_{t+n})` (shorter at an episode's
+    /// end). Default 1, the paper's one-step SAC target. Larger `n` carries a step's effect
+    /// further back per update, at the price of the bias of the actions the buffer's older
+    /// policies took. Omitted from serialised configs while 1.
+    #[serde(skip_serializing_if = "is_one_step")]
+    pub n_step: usize,
+}
+
+fn is_one_step(n: &usize) -> bool {
+    *n == 1
 }
 
 fn is_twin(n: &usize) -> bool {
@@ -326,6 +337,7 @@ impl Default for PasacConfig {
             critics: 2,
             alpha_discrete: None,
             target_entropy_discrete: None,
+            n_step: 1,
         }
     }
 }
@@ -424,6 +436,9 @@ impl PasacConfig {
                     self.batch_size, self.buffer_size
                 ),
             ));
+        }
+        if self.n_step == 0 {
+            return Err(err("n_step", "must be at least 1"));
         }
         if self.gradient_steps == 0 {
             return Err(err("gradient_steps", "must be at least 1"));

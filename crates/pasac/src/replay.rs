@@ -70,6 +70,9 @@ pub struct ReplayBuffer {
     rewards: Vec<f32>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
+    /// Per transition, the factor on `gamma * V(next_obs)` besides termination: 1 for a
+    /// one-step transition, `gamma^(n-1)` for an n-step one ([`ReplayBuffer::push_n_step`]).
+    bootstrap: Vec<f32>,
     len: usize,
     next: usize,
     rng: StdRng,
@@ -114,6 +117,7 @@ impl ReplayBuffer {
             rewards: Vec::new(),
             terminated: Vec::new(),
             truncated: Vec::new(),
+            bootstrap: Vec::new(),
             len: 0,
             next: 0,
             rng: StdRng::seed_from_u64(seed),
@@ -152,6 +156,24 @@ impl ReplayBuffer {
     /// [`DataError`] if a slice has the wrong length or a value is not finite; nothing is
     /// stored then.
     pub fn push(&mut self, t: Transition<'_, [f32]>) -> Result<(), DataError> {
+        self.push_n_step(t, 1.0)
+    }
+
+    /// [`push`](Self::push) for a transition that spans several steps: `t.reward` is their
+    /// discounted sum and `next_obs` the observation after the last, whose value enters the
+    /// target with the extra factor `bootstrap` (`gamma^(n-1)` after `n` steps; sampled batches
+    /// carry it in [`Batch::not_done`]).
+    ///
+    /// # Errors
+    /// As [`push`](Self::push), and for a `bootstrap` outside [0, 1].
+    pub fn push_n_step(&mut self, t: Transition<'_, [f32]>, bootstrap: f32) -> Result<(), DataError> {
+        if !(0.0..=1.0).contains(&bootstrap) {
+            return Err(DataError::NonFinite {
+                what: "bootstrap factor (must be in [0, 1])",
+                index: 0,
+                value: bootstrap,
+            });
+        }
         check_len("observation", self.obs_dim, t.obs.len())?;
         check_len("next observation", self.obs_dim, t.next_obs.len())?;
         check_len("action", self.act_dim, t.action.len())?;
@@ -169,6 +191,7 @@ impl ReplayBuffer {
             grow(&mut self.rewards, &[t.reward], cap);
             grow(&mut self.terminated, &[t.terminated], cap);
             grow(&mut self.truncated, &[t.truncated], cap);
+            grow(&mut self.bootstrap, &[bootstrap], cap);
         } else {
             self.obs[i * o..(i + 1) * o].copy_from_slice(t.obs);
             self.next_obs[i * o..(i + 1) * o].copy_from_slice(t.next_obs);
@@ -176,6 +199,7 @@ impl ReplayBuffer {
             self.rewards[i] = t.reward;
             self.terminated[i] = t.terminated;
             self.truncated[i] = t.truncated;
+            self.bootstrap[i] = bootstrap;
         }
         self.next = (i + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
@@ -214,7 +238,11 @@ impl ReplayBuffer {
             batch.next_obs[r * o..(r + 1) * o].copy_from_slice(&self.next_obs[i * o..(i + 1) * o]);
             batch.actions[r * a..(r + 1) * a].copy_from_slice(&self.actions[i * a..(i + 1) * a]);
             batch.rewards[r] = self.rewards[i];
-            batch.not_done[r] = if self.terminated[i] { 0.0 } else { 1.0 };
+            batch.not_done[r] = if self.terminated[i] {
+                0.0
+            } else {
+                self.bootstrap[i]
+            };
         }
         Ok(())
     }
