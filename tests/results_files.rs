@@ -114,7 +114,9 @@ fn results_json_episodes_carry_the_behaviour_fields_and_their_checkpoint() {
         } else {
             assert!(e.min_lane_change_interval_s.unwrap() > 0.0);
         }
-        let pasac = e.controller == lanechange::eval::ControllerKind::Pasac;
+        let pasac = e.controller.kind() == lanechange::eval::ControllerKind::Pasac;
+        let terms = e.reward_terms.expect("every episode carries its reward by term");
+        assert!((terms.total() - e.total_reward).abs() < 1e-9, "{e:?}");
         assert_eq!(pasac, e.checkpoint.is_some(), "{e:?}");
         assert_eq!(pasac, e.checkpoint_sha256.is_some(), "{e:?}");
     }

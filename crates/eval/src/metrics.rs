@@ -846,6 +846,7 @@ mod tests {
             cap_interventions: 0,
             min_lane_change_interval_s: None,
             checkpoint: None,
+            terms: Default::default(),
             decision_ns: vec![],
             trace: None,
         }

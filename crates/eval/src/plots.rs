@@ -724,6 +724,7 @@ mod tests {
                     entropy: 0.0,
                     q_mean: 0.0,
                     collided: e % 97 == 0,
+                    ..TrainLogRow::default()
                 }
             })
             .collect()

@@ -72,7 +72,7 @@ pub struct EpisodeResult {
 }
 
 /// One row of the training log (`train_log.csv`): one line per finished training episode.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct TrainLogRow {
     /// Environment steps so far.
     pub step: u64,

@@ -115,3 +115,56 @@ fn regression_unified_training_loop_trains_the_same_agent() {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+/// What only the learner sees, through `PasacEnv`: its rewards are the environment's times
+/// `reward_scale`, and under `ActionReading::AccelChange` its action `u` commands `a_ego + u`
+/// (clipped to the ego's bounds). Checked step by step against the plain environment on the same
+/// seed commanded by hand.
+#[test]
+fn pasac_env_scales_rewards_and_reads_the_action_as_the_learner_was_configured() {
+    use lanechange_eval::train::{ActionReading, PasacEnv};
+    use pasac::Environment;
+    let cfg = lanechange_eval::env::EnvConfig::default();
+    let reading = ActionReading::AccelChange { max_change: 0.5 };
+    let mut plain = LaneChangeEnv::new(cfg, 11).unwrap();
+    let mut learner = PasacEnv::new(LaneChangeEnv::new(cfg, 11).unwrap(), true)
+        .with_reward_scale(10.0)
+        .with_action_reading(reading);
+    let mut obs = [0.0f32; OBS_DIM];
+    learner.reset(Some(11), &mut obs).unwrap();
+    let mut o = plain.reset(11).unwrap();
+    let mut next = [0.0f32; OBS_DIM];
+    // Accelerate by 0.5 a step past a_max = 2.6 (the clip), then brake by 0.5 a step.
+    let us = [0.5f32; 8].into_iter().chain([-0.5f32; 4]);
+    for u in us {
+        let a = (o.a_ego + f64::from(u)).clamp(cfg.sim.ego.a_min, cfg.sim.ego.a_max);
+        let by_hand = plain
+            .step(Action {
+                accel: a,
+                change_lane: false,
+            })
+            .unwrap();
+        let action = HybridAction {
+            discrete: 0,
+            continuous: vec![u],
+            weights: vec![1.0, 0.0],
+        };
+        let out = learner.step(&action, &mut next).unwrap();
+        assert_eq!(out.reward, (by_hand.reward * 10.0) as f32);
+        assert_eq!(learner.inner().observation(), by_hand.obs);
+        o = by_hand.obs;
+    }
+    assert!((o.a_ego - (cfg.sim.ego.a_max - 2.0)).abs() < 1e-9, "{}", o.a_ego);
+    // A bad factor or bound is an error naming the field, before any training.
+    let mut bad = TrainConfig::default();
+    bad.reward_scale = 0.0;
+    assert!(bad.validate().unwrap_err().to_string().contains("reward_scale"));
+    bad.reward_scale = 1.0;
+    bad.action = ActionReading::AccelChange { max_change: -1.0 };
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("action.accel_change.max_change")
+    );
+}

@@ -116,6 +116,7 @@ mod tests {
             cap_interventions: 0,
             min_lane_change_interval_s: None,
             checkpoint: None,
+            terms: Default::default(),
             decision_ns: vec![1_000 * (seed + 1), 2_000],
             trace: Some(vec![]),
         }
