@@ -88,6 +88,47 @@ impl LeaderSpeedFilter {
     }
 }
 
+/// A hold after a lane change: no new change for `hold` seconds. A change is seen in the
+/// observation (the other lane flips when the ego has changed; a refused request flips nothing),
+/// so a controller and a learner's environment wrapper hold alike.
+#[derive(Debug, Clone, Copy)]
+pub struct ChangeHold {
+    hold: f64,
+    dt: f64,
+    since_change: f64,
+    last_target: Option<usize>,
+}
+
+impl ChangeHold {
+    /// A hold of `hold` seconds (0: none) at step `dt`.
+    pub fn new(hold: f64, dt: f64) -> Self {
+        Self {
+            hold,
+            dt,
+            since_change: f64::INFINITY,
+            last_target: None,
+        }
+    }
+
+    /// Forgets the episode.
+    pub fn reset(&mut self) {
+        self.since_change = f64::INFINITY;
+        self.last_target = None;
+    }
+
+    /// Reads this step's observation; `(changed, holding)`: whether the ego changed lanes in
+    /// the last step, and whether a change must wait now.
+    pub fn observe(&mut self, obs: &Observation) -> (bool, bool) {
+        let changed = self.last_target.is_some() && obs.target_lane != self.last_target;
+        if changed {
+            self.since_change = 0.0;
+        }
+        self.last_target = obs.target_lane;
+        self.since_change += self.dt;
+        (changed, self.since_change < self.hold - 1e-9)
+    }
+}
+
 /// TLACC (Algorithm 2) on the reward's scale.
 pub struct TlaccController {
     leader: LeaderSpeedFilter,
@@ -95,9 +136,7 @@ pub struct TlaccController {
     reward: RewardConfig,
     bound: FirstInputBound,
     dt: f64,
-    hold: f64,
-    since_change: f64,
-    last_target: Option<usize>,
+    hold: ChangeHold,
 }
 
 impl TlaccController {
@@ -116,9 +155,7 @@ impl TlaccController {
             reward: env.reward,
             bound: env.mpc.first_input,
             dt: env.sim.dt,
-            hold: env.mpc.min_change_interval_s,
-            since_change: f64::INFINITY,
-            last_target: None,
+            hold: ChangeHold::new(env.mpc.min_change_interval_s, env.sim.dt),
         })
     }
 }
@@ -128,22 +165,17 @@ impl Controller for TlaccController {
         ControllerKind::Tlacc
     }
     fn reset(&mut self) {
-        self.since_change = f64::INFINITY;
-        self.last_target = None;
+        self.hold.reset();
         self.leader.reset();
     }
     fn act(&mut self, obs: &Observation) -> Result<Action> {
-        // The other lane flips when the ego has changed lanes (requests can be refused).
-        if self.last_target.is_some() && obs.target_lane != self.last_target {
-            self.since_change = 0.0;
+        let (changed, holding) = self.hold.observe(obs);
+        if changed {
             self.leader.reset();
         }
-        self.last_target = obs.target_lane;
-        self.since_change += self.dt;
         let (mut current, target) = obs.mpc_states(&self.reward);
         current.v_p = self.leader.estimate(obs);
         let u0_max = first_input_max(self.bound, obs, self.dt);
-        let holding = self.since_change < self.hold - 1e-9;
         let Some(target) = target.filter(|_| !holding) else {
             let accel = solve_or_fallback(self.tlacc.current_lane(), &current, u0_max)?;
             return Ok(Action {
@@ -332,6 +364,7 @@ pub struct PasacController {
     agent: Agent,
     scale: ObsScale,
     reading: ActionReading,
+    hold: ChangeHold,
     env: EnvConfig,
     action: HybridAction,
 }
@@ -348,6 +381,7 @@ impl PasacController {
         if let Some(cfg) = crate::train::trained_config(path)? {
             this.scale = cfg.env.obs;
             this.reading = cfg.action;
+            this.hold = ChangeHold::new(cfg.change_hold_s, env.sim.dt);
         }
         Ok(this)
     }
@@ -391,6 +425,7 @@ impl PasacController {
             agent,
             scale: env.obs,
             reading: ActionReading::Accel,
+            hold: ChangeHold::new(0.0, env.sim.dt),
             env: *env,
             action,
         })
@@ -401,7 +436,11 @@ impl Controller for PasacController {
     fn kind(&self) -> ControllerKind {
         ControllerKind::Pasac
     }
+    fn reset(&mut self) {
+        self.hold.reset();
+    }
     fn act(&mut self, obs: &Observation) -> Result<Action> {
+        let (_, holding) = self.hold.observe(obs);
         let x = obs.normalized(&self.scale);
         self.agent.act_deterministic_into(&x, &mut self.action)?;
         let u = f64::from(self.action.continuous[0]);
@@ -414,7 +453,7 @@ impl Controller for PasacController {
         }
         Ok(Action {
             accel,
-            change_lane: self.action.discrete == 1,
+            change_lane: self.action.discrete == 1 && !holding,
         })
     }
 }

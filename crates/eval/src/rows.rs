@@ -146,7 +146,8 @@ mod tests {
 
     #[test]
     fn rows_are_named_grouped_and_checked() {
-        let dir = std::env::temp_dir().join(format!("lanechange-rows-{}", std::process::id()));
+        let root = std::env::temp_dir().join(format!("lanechange-rows-{}", std::process::id()));
+        let dir = root.join("checkpoints");
         for s in ["seed1", "seed2", "tuned/seed1"] {
             std::fs::create_dir_all(dir.join(s)).unwrap();
             std::fs::write(dir.join(s).join("final.pasac"), b"x").unwrap();
@@ -170,9 +171,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("`Tuned`"), "{e}");
-        let defaults = default_rows(&dir).unwrap();
+        let defaults = default_rows(&root).unwrap();
         let names: Vec<&str> = defaults.iter().map(|r| r.id.name()).collect();
         assert_eq!(names, ["pasac", "pasac-tuned"]);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(defaults[1].checkpoints, [dir.join("tuned/seed1/final.pasac")]);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -13,6 +13,7 @@ use pasac::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::controllers::ChangeHold;
 use crate::env::{Action, EnvConfig, LaneChangeEnv, OBS_DIM};
 use crate::error::{EvalError, Result, invalid};
 use crate::record::TrainLogRow;
@@ -51,6 +52,16 @@ pub struct TrainConfig {
     /// the checkpoint there, and [`crate::controllers::PasacController::load`] reads it.
     #[serde(skip_serializing_if = "ActionReading::is_default")]
     pub action: ActionReading,
+    /// A hold after each lane change, s: the learner's change requests within it are not passed
+    /// on (as TLACC's `mpc.min_change_interval_s`, the same [`crate::controllers::ChangeHold`]).
+    /// Default 0: none (the paper's PASAC). It travels with the checkpoint in
+    /// `train_config.json`. Omitted there while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub change_hold_s: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// What the learner's continuous action means. Only the learner sees it: the environment is
@@ -123,6 +134,12 @@ impl TrainConfig {
                 format!("must be finite and > 0, got {}", self.reward_scale),
             ));
         }
+        if !(self.change_hold_s.is_finite() && self.change_hold_s >= 0.0) {
+            return Err(invalid(
+                "change_hold_s",
+                format!("must be finite and >= 0, got {}", self.change_hold_s),
+            ));
+        }
         self.action.validate()
 
     }
@@ -139,6 +156,7 @@ impl Default for TrainConfig {
             bootstrap_at_road_end: true,
             reward_scale: 1.0,
             action: ActionReading::Accel,
+            change_hold_s: 0.0,
         }
     }
 }
@@ -224,6 +242,7 @@ pub struct PasacEnv {
     bootstrap_at_road_end: bool,
     reward_scale: f64,
     action: ActionReading,
+    hold: ChangeHold,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -239,6 +258,7 @@ impl PasacEnv {
             bootstrap_at_road_end,
             reward_scale: 1.0,
             action: ActionReading::Accel,
+            hold: ChangeHold::new(0.0, 0.1),
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -254,6 +274,13 @@ impl PasacEnv {
     /// Reads the learner's continuous action as `reading` says ([`TrainConfig::action`]).
     pub fn with_action_reading(mut self, reading: ActionReading) -> Self {
         self.action = reading;
+        self
+    }
+
+    /// Passes no change request on for `hold_s` seconds after a lane change
+    /// ([`TrainConfig::change_hold_s`]).
+    pub fn with_change_hold(mut self, hold_s: f64) -> Self {
+        self.hold = ChangeHold::new(hold_s, self.env.config().sim.dt);
         self
     }
 
@@ -276,17 +303,18 @@ impl pasac::Environment for PasacEnv {
         let o = self.env.reset(self.seed)?;
         obs.copy_from_slice(&o.normalized(&self.env.config().obs));
         self.log = EpisodeLog::default();
+        self.hold.reset();
         Ok(())
     }
 
     fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> Result<StepOutcome> {
         let u = f64::from(action.continuous[0]);
-        let accel = self
-            .action
-            .accel(u, self.env.observation().a_ego, self.env.config());
+        let obs = self.env.observation();
+        let accel = self.action.accel(u, obs.a_ego, self.env.config());
+        let (_, holding) = self.hold.observe(&obs);
         let s = self.env.step(Action {
             accel,
-            change_lane: action.discrete == 1,
+            change_lane: action.discrete == 1 && !holding,
         })?;
         next_obs.copy_from_slice(&s.obs.normalized(&self.env.config().obs));
         let road_end = self.bootstrap_at_road_end
@@ -353,7 +381,8 @@ pub fn train_until(
     let env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
     let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end)
         .with_reward_scale(cfg.reward_scale)
-        .with_action_reading(cfg.action);
+        .with_action_reading(cfg.action)
+        .with_change_hold(cfg.change_hold_s);
     let finished = env.finished.clone();
     let mut means = Means::default();
     let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);

@@ -216,6 +216,17 @@ impl ReplayBuffer {
         (self.terminated[j], self.truncated[j])
     }
 
+    /// Stored transition `i`'s reward (0 = oldest) and the factor its bootstrap carries
+    /// besides `gamma` (1 for one-step transitions; see [`push_n_step`](Self::push_n_step)).
+    ///
+    /// # Panics
+    /// If `i >= len()`.
+    pub fn reward_and_bootstrap(&self, i: usize) -> (f32, f32) {
+        assert!(i < self.len);
+        let j = (self.next + self.capacity - self.len + i) % self.capacity;
+        (self.rewards[j], self.bootstrap[j])
+    }
+
     /// Samples `size` transitions uniformly with replacement into `batch` (its vectors are
     /// resized, and reused across calls).
     ///
