@@ -458,9 +458,13 @@ fn run(args: &Args) -> Result<(), String> {
          ({:.4} per second)",
         best_row.reward,
         paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward),
-        scale * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
+        scale
+            * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY)
+                .map_or(f64::NAN, |p| p.reward)
             / best_row.reward,
-        scale * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY).map_or(f64::NAN, |p| p.reward)
+        scale
+            * paper_row(ControllerKind::Tlacc.into(), TABLE3_DENSITY)
+                .map_or(f64::NAN, |p| p.reward)
             / best_row.reward
             / best_env.sim.dt,
     );

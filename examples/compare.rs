@@ -28,9 +28,9 @@ use lanechange::eval::record::{EpisodeResult, TrainLogRow};
 use lanechange::eval::report::{
     self, CheckpointRecord, DensitySeeds, ResultsFile, Settings, TableOptions,
 };
+use lanechange::eval::rows::{PasacRow, default_rows, parse_rows};
 use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
-use lanechange::eval::rows::{PasacRow, default_rows, parse_rows};
 use lanechange::eval::{ControllerId, ControllerKind, Density};
 use lanechange::traffic_sim::{SafetyChecks, StartProtocol};
 
@@ -291,8 +291,7 @@ fn run(args: &Args) -> Result<(), String> {
                 .cloned()
                 .collect();
             if group.len() > 1 {
-                aggregates
-                    .push(SeedAggregate::from_summaries(&group).map_err(|e| e.to_string())?);
+                aggregates.push(SeedAggregate::from_summaries(&group).map_err(|e| e.to_string())?);
             }
         }
     }
@@ -404,8 +403,7 @@ fn figures(
         which.insert(0, (row.id, Some(c.as_path())));
     }
     for (id, ckpt) in which {
-        let mut ctrl =
-            controllers::build(id.kind(), &env_cfg, ckpt).map_err(|e| e.to_string())?;
+        let mut ctrl = controllers::build(id.kind(), &env_cfg, ckpt).map_err(|e| e.to_string())?;
         let r = run_episode(&mut env, ctrl.as_mut(), seed, true).map_err(|e| e.to_string())?;
         traces.push((id.label(), r));
     }

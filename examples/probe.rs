@@ -47,7 +47,11 @@ const TOLERANCE: f64 = 0.1;
 fn print_sweep(rows: &[SweepRow], v_safe: f64) {
     let at_set = rows
         .iter()
-        .min_by(|a, b| (a.speed - v_safe).abs().total_cmp(&(b.speed - v_safe).abs()))
+        .min_by(|a, b| {
+            (a.speed - v_safe)
+                .abs()
+                .total_cmp(&(b.speed - v_safe).abs())
+        })
         .map_or(0.0, |r| r.value);
     print!("{:>7} {:>9} {:>9}", "v (m/s)", "V", "V - V(set)");
     for a in ACCELS {
@@ -55,7 +59,12 @@ fn print_sweep(rows: &[SweepRow], v_safe: f64) {
     }
     println!(" {:>8} {:>6}", "greedy a", "change");
     for r in rows {
-        print!("{:>7.2} {:>9.3} {:>9.3}", r.speed, r.value, r.value - at_set);
+        print!(
+            "{:>7.2} {:>9.3} {:>9.3}",
+            r.speed,
+            r.value,
+            r.value - at_set
+        );
         for q in &r.q_keep {
             print!(" {q:>7.3}");
         }

@@ -29,10 +29,12 @@ def main(path: str) -> None:
     print("|" + "---|" * 14)
     order = {"pasac": 0, "tlacc": 1, "acc": 2, "rule": 3}
     for (density, ctrl, ckpt), eps in sorted(
-        groups.items(), key=lambda kv: (kv[0][0] != 0.11, kv[0][0], order.get(kv[0][1], 9), kv[0][2])
+        groups.items(), key=lambda kv: (kv[0][0] != 0.11, kv[0][0], order.get(kv[0][1].split("-")[0], 9), kv[0][2])
     ):
         n = len(eps)
-        name = {"tlacc": "MPC", "pasac": "PASAC", "acc": "ACC", "rule": "rule-based"}.get(ctrl, ctrl)
+        name = {"tlacc": "MPC", "acc": "ACC", "rule": "rule-based"}.get(ctrl, ctrl)
+        if ctrl.startswith("pasac"):
+            name = "PASAC" + ctrl[len("pasac"):]
         if ckpt:
             name += " " + ckpt.split("/")[-2]
         changes = sum(e["lane_changes"] for e in eps)

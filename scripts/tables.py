@@ -35,7 +35,8 @@ def main(path: str) -> None:
         for r in (r for r in rows if r["density"] == d):
             ours = r["source"] == "ours"
             star = "*" if r.get("interval") == "training_seeds" else ""
-            name = LABEL.get(r["controller"], r["controller"])
+            c = r["controller"]
+            name = "PASAC" + c[len("pasac"):] if c.startswith("pasac") else LABEL.get(c, c)
             if ours and r.get("seeds"):
                 name += f", ours ({r['seeds']} seeds)"
             else:

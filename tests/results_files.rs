@@ -49,7 +49,8 @@ fn typical_scenario_csv_shows_the_mpc_overtaking_at_d_safe() {
         let r: TypicalRow = r.unwrap();
         by.entry(r.controller.clone()).or_default().push(r);
     }
-    assert_eq!(by.keys().collect::<Vec<_>>(), ["MPC", "PASAC"]);
+    // The figures follow the tuned PASAC row when it is evaluated (its first seed).
+    assert_eq!(by.keys().collect::<Vec<_>>(), ["MPC", "PASAC-tuned"]);
     for rows in by.values() {
         // One row per 0.1 s step from 0.1 s, and a lane change is a move of one lane width.
         for (i, r) in rows.iter().enumerate() {
@@ -81,7 +82,7 @@ fn typical_scenario_csv_shows_the_mpc_overtaking_at_d_safe() {
 }
 
 #[test]
-fn training_curves_csv_holds_every_episode_of_the_three_runs() {
+fn training_curves_csv_holds_every_episode_of_the_tuned_rows_five_runs() {
     let mut rdr = csv::Reader::from_path(path("results/training_curves.csv")).unwrap();
     let mut last: BTreeMap<String, (u64, u64)> = BTreeMap::new();
     for r in rdr.records() {
@@ -94,10 +95,14 @@ fn training_curves_csv_holds_every_episode_of_the_three_runs() {
         let prev = last.insert(run, (step, episode)).unwrap_or((0, 0));
         assert!(step > prev.0 && episode == prev.1 + 1);
     }
-    assert_eq!(last.keys().collect::<Vec<_>>(), ["seed1", "seed2", "seed3"]);
-    // Each run's log ends with its last finished episode, within one episode of 300,000 steps.
+    assert_eq!(
+        last.keys().collect::<Vec<_>>(),
+        ["seed201", "seed202", "seed203", "seed204", "seed205"]
+    );
+    // Each run's log ends with its last finished episode, within one episode of 150,000 steps
+    // (configs/tuned.toml).
     for &(step, _) in last.values() {
-        assert!(step <= 300_000 && step > 298_000, "{step}");
+        assert!(step <= 150_000 && step > 148_000, "{step}");
     }
 }
 
@@ -115,7 +120,9 @@ fn results_json_episodes_carry_the_behaviour_fields_and_their_checkpoint() {
             assert!(e.min_lane_change_interval_s.unwrap() > 0.0);
         }
         let pasac = e.controller.kind() == lanechange::eval::ControllerKind::Pasac;
-        let terms = e.reward_terms.expect("every episode carries its reward by term");
+        let terms = e
+            .reward_terms
+            .expect("every episode carries its reward by term");
         assert!((terms.total() - e.total_reward).abs() < 1e-9, "{e:?}");
         assert_eq!(pasac, e.checkpoint.is_some(), "{e:?}");
         assert_eq!(pasac, e.checkpoint_sha256.is_some(), "{e:?}");

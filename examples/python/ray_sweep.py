@@ -5,8 +5,11 @@
     python examples/python/ray_sweep.py --steps 20000 --seeds 1 2 3 --actor-lr 3e-4 1e-3
 
 Each trial trains PASAC with the Rust loop, reports the training episodes' mean reward to Tune
-as it goes, then evaluates the greedy policy on `--eval-episodes` of `compare`'s evaluation
-episodes and reports that as `eval_reward`. Without `RAY_ADDRESS` it starts a local Ray; with
+as it goes (`train_reward`), then evaluates the greedy policy on `--eval-episodes` episodes of
+`compare`'s episode seeds from base `--eval-seed` (default 777, the validation traffic of the
+tuning protocol in RESULTS.md; the test tables use 2024) and reports that as `eval_reward`. The
+best trial is chosen on `eval_reward` at the end: Tune's `TuneConfig(metric=...)` would demand
+the metric in every intermediate report, which only the last one has. Without `RAY_ADDRESS` it starts a local Ray; with
 it, it joins that cluster and ships the wheel given by `--wheel` (build one with
 `maturin build --release -m crates/python/Cargo.toml`, it lands in `target/wheels/`) through
 Ray's `runtime_env`, so the workers need nothing preinstalled. Usage statistics stay off unless
@@ -32,7 +35,7 @@ def trial(config: dict) -> None:
 
     train_cfg = {
         "checkpoint_every": 0,
-        "env": {"sim": {"flow": {"rate": config["density"]}}},
+        "env": {"sim": {"flow": {"rate": config["density"]}}, **config["env"]},
         "pasac": {"actor_lr": config["actor_lr"], **config["pasac"]},
     }
     out_dir = Path(tempfile.mkdtemp(prefix="lanechange-trial-"))
@@ -49,7 +52,7 @@ def trial(config: dict) -> None:
     env = lanechange.LaneChangeEnv(density=config["density"])
     rewards = []
     for i in range(config["eval_episodes"]):
-        _, info = env.reset(seed=lanechange.episode_seed(1, config["density"], i))
+        _, info = env.reset(seed=lanechange.episode_seed(config["eval_seed"], config["density"], i))
         total = 0.0
         while True:
             _, r, term, trunc, info = env.step(policy.act(info["state"]))
@@ -72,6 +75,10 @@ def main() -> None:
     ap.add_argument("--actor-lr", type=float, nargs="+", default=[3e-4, 1e-3])
     ap.add_argument("--density", type=float, default=0.11)
     ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--eval-seed", type=int, default=777,
+                    help="base seed of the evaluation episodes (777: validation; 2024: the test tables')")
+    ap.add_argument("--time-limit", type=float, default=None,
+                    help="training episodes' time limit, s (default: the environment's)")
     ap.add_argument("--report-every", type=int, default=1000)
     ap.add_argument("--hidden", type=int, nargs="+", default=None, help="PASAC's hidden widths")
     ap.add_argument("--learning-starts", type=int, default=None)
@@ -100,13 +107,14 @@ def main() -> None:
         "steps": args.steps,
         "density": args.density,
         "eval_episodes": args.eval_episodes,
+        "eval_seed": args.eval_seed,
+        "env": {"scenario": {"time_limit": args.time_limit}} if args.time_limit else {},
         "report_every": args.report_every,
         "pasac": pasac,
     }
     tuner = tune.Tuner(
         tune.with_resources(trial, {"cpu": 1}),
         param_space=space,
-        tune_config=tune.TuneConfig(metric="eval_reward", mode="max"),
         run_config=tune.RunConfig(
             name="lanechange_sweep",
             verbose=0,
@@ -119,10 +127,11 @@ def main() -> None:
         if r.error:
             raise SystemExit(f"trial failed: {r.error}")
         rows.append({"seed": r.config["seed"], "actor_lr": r.config["actor_lr"],
-                     "eval_reward": r.metrics["eval_reward"]})
+                     "eval_reward": r.metrics["eval_reward"],
+                     "reports": len(r.metrics_dataframe)})
     for row in sorted(rows, key=lambda x: (x["actor_lr"], x["seed"])):
         print(json.dumps(row))
-    best = results.get_best_result()
+    best = results.get_best_result(metric="eval_reward", mode="max")
     print(json.dumps({"best": {"seed": best.config["seed"], "actor_lr": best.config["actor_lr"],
                                "eval_reward": best.metrics["eval_reward"]}}))
     ray.shutdown()

@@ -333,8 +333,8 @@ impl RewardConfig {
 
     /// A lower bound on the cost (a positive number) of an episode that drives `distance` metres
     /// at a mean speed of `mean_speed` m/s with `lane_changes` changes of `lane_width` m, steps
-    /// of `dt`, from those figures alone: the speed term is at least `scale_per_s * w3 * distance
-    /// * |mean_speed - v_safe| / mean_speed` (Jensen: the mean of `|v - v_safe|` over the
+    /// of `dt`, from those figures alone: the speed term is at least
+    /// `scale_per_s * w3 * distance * |mean_speed - v_safe| / mean_speed` (Jensen: the mean of `|v - v_safe|` over the
     /// episode's `distance / (mean_speed dt)` steps is at least `|mean_speed - v_safe|`; `dt`
     /// cancels), and each change costs `scale(dt) * w0 * lane_width` unless the skip rule
     /// ([`RewardConfig::skip_change_penalty_at_acc_spacing`]) may waive it. Every other term is
@@ -418,7 +418,6 @@ mod tests {
         };
         assert!((skip.cost_lower_bound(14.34, 0.34, 950.0, 3.2, 0.1) - 95.52).abs() < 0.01);
     }
-
 
     fn q(d_p: f64, d_f: f64, v: f64, jerk: f64, dy: f64, d_p_before: f64) -> StepQuantities {
         StepQuantities {

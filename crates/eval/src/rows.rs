@@ -166,7 +166,10 @@ mod tests {
         let e = parse_rows(&[format!("pasac-y={d}/none*/final.pasac")])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("matches no file") && e.contains("pasac-y"), "{e}");
+        assert!(
+            e.contains("matches no file") && e.contains("pasac-y"),
+            "{e}"
+        );
         let e = parse_rows(&[format!("Tuned={d}/seed1/final.pasac")])
             .unwrap_err()
             .to_string();
@@ -174,7 +177,10 @@ mod tests {
         let defaults = default_rows(&root).unwrap();
         let names: Vec<&str> = defaults.iter().map(|r| r.id.name()).collect();
         assert_eq!(names, ["pasac", "pasac-tuned"]);
-        assert_eq!(defaults[1].checkpoints, [dir.join("tuned/seed1/final.pasac")]);
+        assert_eq!(
+            defaults[1].checkpoints,
+            [dir.join("tuned/seed1/final.pasac")]
+        );
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -31,7 +31,7 @@ pub struct TrainConfig {
     /// The environment (training density 0.11 veh/s).
     pub env: EnvConfig,
     /// PASAC's hyperparameters (Table 2 defaults; learned alpha was tried and collapsed at 300k
-    /// steps, see RESULTS.md, "Training choices").
+    /// steps, see `results/capped-gaps/README.md`, "Training choices").
     pub pasac: PasacConfig,
     /// Let the learner bootstrap through the road end (store it as a truncation), although the
     /// environment reports it as the end of the episode. Default `true`: the road end only closes
@@ -141,7 +141,6 @@ impl TrainConfig {
             ));
         }
         self.action.validate()
-
     }
 }
 

@@ -27,9 +27,7 @@ fn observation() -> Observation {
 fn the_centred_reading_is_the_deviation_from_the_set_point_by_hand() {
     let x = observation().normalized(&ObsScale::centred());
     // Gaps (min(d, 100) - 25) / 25, relative speeds / 2, speed error / 1, accel / 1.5.
-    let by_hand = [
-        0.2, 3.0, 3.0, -0.52, 0.305, -0.695, 0.5, -0.5, -0.75, 0.0,
-    ];
+    let by_hand = [0.2, 3.0, 3.0, -0.52, 0.305, -0.695, 0.5, -0.5, -0.75, 0.0];
     for (i, (&a, b)) in x.iter().zip(by_hand).enumerate() {
         assert!((f64::from(a) - b).abs() < 1e-6, "input {i}: {a} vs {b}");
     }
@@ -70,9 +68,11 @@ fn save(dir: &std::path::Path, cfg: Option<&TrainConfig>) -> std::path::PathBuf 
 fn two_rows_with_different_readings_are_each_fed_as_trained() {
     let root = std::env::temp_dir().join(format!("lanechange-readings-{}", std::process::id()));
     let env = EnvConfig::default();
-    let mut centred = TrainConfig::default();
+    let mut centred = TrainConfig {
+        action: ActionReading::AccelChange { max_change: 0.5 },
+        ..TrainConfig::default()
+    };
     centred.env.obs = ObsScale::centred();
-    centred.action = ActionReading::AccelChange { max_change: 0.5 };
     let a = save(&root.join("a"), Some(&centred));
     let b = save(&root.join("b"), None);
     let mut pa = PasacController::load(&a, &env).unwrap();
@@ -83,7 +83,10 @@ fn two_rows_with_different_readings_are_each_fed_as_trained() {
     assert_eq!(pb.action_reading(), ActionReading::Accel);
     // Each acts as its agent does on its own reading of the observation.
     let o = observation();
-    for (ctrl, scale, change) in [(&mut pa, ObsScale::centred(), true), (&mut pb, ObsScale::default(), false)] {
+    for (ctrl, scale, change) in [
+        (&mut pa, ObsScale::centred(), true),
+        (&mut pb, ObsScale::default(), false),
+    ] {
         let x = o.normalized(&scale);
         let u = f64::from(ctrl.agent_mut().act_deterministic(&x).unwrap().continuous[0]);
         let expected = if change {

@@ -16,12 +16,20 @@ fn tlacc_settles_within_a_tenth_of_the_set_speed_on_the_empty_road() {
         let s = settle(&mut tlacc, &env, from, v_safe, 0.1).unwrap();
         // It started where it was put: the first step moves at most a_max dt (0.26 m/s) or
         // a_min dt (0.45 m/s) from the initial speed.
-        assert!((s.speeds[0] - from).abs() <= 0.45 + 1e-9, "{from}: {}", s.speeds[0]);
+        assert!(
+            (s.speeds[0] - from).abs() <= 0.45 + 1e-9,
+            "{from}: {}",
+            s.speeds[0]
+        );
         // The road's 950 m at about 13.9 m/s take about 68 s; it is settled well before 10 s.
         assert!(s.speeds.len() > 600, "{}", s.speeds.len());
         let t = s.settle_time.expect("settles");
         assert!(t < 10.0, "from {from}: settled only after {t} s");
-        assert!((s.settled_speed - v_safe).abs() < 0.1, "{}", s.settled_speed);
+        assert!(
+            (s.settled_speed - v_safe).abs() < 0.1,
+            "{}",
+            s.settled_speed
+        );
         assert!(s.max_deviation_after(v_safe, 10.0, env.sim.dt) <= 0.1);
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! The two backends do not produce the same traffic from a seed (SUMO draws from its own random
 //! streams and its traffic changes lanes with LC2013, not MOBIL), so the comparison is between
-//! the episode statistics, with tolerances justified in RESULTS.md ("Both backends"). On the
+//! the episode statistics, with tolerances justified in `results/capped-gaps/README.md` ("Both backends"). On the
 //! embedded simulator six sets of 20 seeds gave TLACC mean speeds of 13.135-13.211 m/s and 0-3 lane
 //! changes per set. The ego's speed is pinned by the 12.89 m/s leader placed in front of it, so the
 //! backends' means must agree within 0.3 m/s (2%, four times that range, leaving room for SUMO's

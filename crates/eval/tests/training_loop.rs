@@ -154,11 +154,22 @@ fn pasac_env_scales_rewards_and_reads_the_action_as_the_learner_was_configured()
         assert_eq!(learner.inner().observation(), by_hand.obs);
         o = by_hand.obs;
     }
-    assert!((o.a_ego - (cfg.sim.ego.a_max - 2.0)).abs() < 1e-9, "{}", o.a_ego);
+    assert!(
+        (o.a_ego - (cfg.sim.ego.a_max - 2.0)).abs() < 1e-9,
+        "{}",
+        o.a_ego
+    );
     // A bad factor or bound is an error naming the field, before any training.
-    let mut bad = TrainConfig::default();
-    bad.reward_scale = 0.0;
-    assert!(bad.validate().unwrap_err().to_string().contains("reward_scale"));
+    let mut bad = TrainConfig {
+        reward_scale: 0.0,
+        ..TrainConfig::default()
+    };
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("reward_scale")
+    );
     bad.reward_scale = 1.0;
     bad.action = ActionReading::AccelChange { max_change: -1.0 };
     assert!(

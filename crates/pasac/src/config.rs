@@ -146,9 +146,8 @@ pub struct PasacConfig {
     /// continuous parameters' alone (default minus their number). Omitted while `None`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_entropy_discrete: Option<f32>,
-    /// Steps per stored transition: the replay holds `n`-step returns `r_t + gamma r_{t+1} + ...
-    /// + gamma^(n-1) r_{t+n-1}`, bootstrapped with `gamma^n V(s_{t+n})` (shorter at an episode's
-    /// end). Default 1, the paper's one-step SAC target. Larger `n` carries a step's effect
+    /// Steps per stored transition: the replay holds `n`-step returns, `sum_{k<n} gamma^k
+    /// r_{t+k}` bootstrapped with `gamma^n V(s_{t+n})` (shorter at an episode's end). Default 1, the paper's one-step SAC target. Larger `n` carries a step's effect
     /// further back per update, at the price of the bias of the actions the buffer's older
     /// policies took. Omitted from serialised configs while 1.
     #[serde(skip_serializing_if = "is_one_step")]

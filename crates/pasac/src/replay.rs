@@ -166,7 +166,11 @@ impl ReplayBuffer {
     ///
     /// # Errors
     /// As [`push`](Self::push), and for a `bootstrap` outside [0, 1].
-    pub fn push_n_step(&mut self, t: Transition<'_, [f32]>, bootstrap: f32) -> Result<(), DataError> {
+    pub fn push_n_step(
+        &mut self,
+        t: Transition<'_, [f32]>,
+        bootstrap: f32,
+    ) -> Result<(), DataError> {
         if !(0.0..=1.0).contains(&bootstrap) {
             return Err(DataError::NonFinite {
                 what: "bootstrap factor (must be in [0, 1])",

@@ -133,10 +133,18 @@ fn n_step_returns_are_stored_as_computed_by_hand() {
                 truncated: false,
             })
             .unwrap();
-        let stored = if k < 2 { 0 } else if k == 2 { 1 } else { 4 };
+        let stored = if k < 2 {
+            0
+        } else if k == 2 {
+            1
+        } else {
+            4
+        };
         assert_eq!(agent.replay().len(), stored, "after step {k}");
     }
-    let got: Vec<(f32, f32)> = (0..4).map(|i| agent.replay().reward_and_bootstrap(i)).collect();
+    let got: Vec<(f32, f32)> = (0..4)
+        .map(|i| agent.replay().reward_and_bootstrap(i))
+        .collect();
     assert_eq!(got, [(2.75, 0.25), (4.5, 0.25), (5.0, 0.5), (4.0, 1.0)]);
     assert_eq!(agent.replay().flags(0), (false, false));
     assert!((1..4).all(|i| agent.replay().flags(i) == (true, false)));

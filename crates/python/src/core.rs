@@ -172,10 +172,44 @@ pub fn raw_bounds(cfg: &EnvConfig) -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
     (low, high)
 }
 
-/// [`raw_bounds`] divided by the observation scale, as the normalised observation.
+/// [`raw_bounds`] read as the observation is ([`lanechange_eval::env::ObsReading`]): divided by
+/// the scales, or centred.
 pub fn normalized_bounds(cfg: &EnvConfig) -> ([f64; OBS_DIM], [f64; OBS_DIM]) {
     let (low, high) = raw_bounds(cfg);
     let s = &cfg.obs;
+    if s.reading == lanechange_eval::env::ObsReading::Centred {
+        // Every input is monotone in its raw value; a relative speed spans the speed range
+        // either way.
+        let c = &s.centred;
+        let gap = |d: f64| (d.min(c.gap_clip) - c.gap_ref) / c.gap_unit;
+        let v = high[6];
+        let rel = v / c.rel_speed_unit;
+        let l = [
+            gap(low[0]).min(gap(0.0)),
+            gap(low[1]).min(gap(0.0)),
+            gap(low[2]).min(gap(0.0)),
+            gap(low[3]).min(gap(0.0)),
+            -rel,
+            -rel,
+            (low[6] - c.speed_ref) / c.speed_unit,
+            low[7] / c.accel_unit,
+            -rel,
+            -rel,
+        ];
+        let h = [
+            gap(high[0]),
+            gap(high[1]),
+            gap(high[2]),
+            gap(high[3]),
+            rel,
+            rel,
+            (high[6] - c.speed_ref) / c.speed_unit,
+            high[7] / c.accel_unit,
+            rel,
+            rel,
+        ];
+        return (l, h);
+    }
     let div = [
         s.gap, s.gap, s.gap, s.gap, s.speed, s.speed, s.speed, s.accel, s.speed, s.speed,
     ];

@@ -43,12 +43,16 @@ def test_sb3_sac_smoke(root):
 
 def test_ray_sweep_two_tiny_trials(root, tmp_path):
     need("ray")
-    rows = run(root, "examples/python/ray_sweep.py", "--steps", "300", "--seeds", "1",
+    # 20 s episodes (200 steps): 500 steps finish two training episodes, so each trial makes
+    # intermediate reports before its final one (the case that failed with Tune's ValueError).
+    rows = run(root, "examples/python/ray_sweep.py", "--steps", "500", "--seeds", "1",
                "--actor-lr", "3e-4", "1e-3", "--eval-episodes", "2", "--report-every", "100",
                "--hidden", "16", "16", "--learning-starts", "100", "--num-cpus", "2",
+               "--time-limit", "20", "--eval-seed", "777",
                "--storage", str(tmp_path), timeout=600)
     trials = [r for r in rows if "best" not in r]
     assert sorted(r["actor_lr"] for r in trials) == [3e-4, 1e-3]
+    assert all(r["reports"] >= 3 for r in trials), trials
     assert all(r["eval_reward"] < 0 for r in trials)
     best = rows[-1]["best"]
     assert best["eval_reward"] == max(r["eval_reward"] for r in trials)

@@ -55,42 +55,15 @@ pub(super) const fn paper(
 
 /// The paper's Table 3 (0.11 veh/s): PASAC and MPC.
 pub static PAPER_TABLE3: [PaperRow; 2] = [
-    paper(
-        3,
-        0.11,
-        ControllerId::PASAC,
-        0.0,
-        14.34,
-        34,
-        -27.73,
-        27.90,
-    ),
+    paper(3, 0.11, ControllerId::PASAC, 0.0, 14.34, 34, -27.73, 27.90),
     paper(3, 0.11, ControllerId::TLACC, 0.0, 13.95, 25, -38.46, 0.0),
 ];
 
 /// The paper's Table 4 (0.05 and 0.20 veh/s): PASAC and MPC at each.
 pub static PAPER_TABLE4: [PaperRow; 4] = [
-    paper(
-        4,
-        0.05,
-        ControllerId::PASAC,
-        0.0,
-        14.40,
-        24,
-        -25.74,
-        29.78,
-    ),
+    paper(4, 0.05, ControllerId::PASAC, 0.0, 14.40, 24, -25.74, 29.78),
     paper(4, 0.05, ControllerId::TLACC, 0.0, 13.97, 19, -36.66, 0.0),
-    paper(
-        4,
-        0.20,
-        ControllerId::PASAC,
-        0.2,
-        14.25,
-        46,
-        -27.53,
-        30.63,
-    ),
+    paper(4, 0.20, ControllerId::PASAC, 0.2, 14.25, 46, -27.53, 30.63),
     paper(4, 0.20, ControllerId::TLACC, 0.0, 13.92, 33, -39.69, 0.0),
 ];
 
