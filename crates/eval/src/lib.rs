@@ -4,8 +4,10 @@
 //! [`env::LaneChangeEnv`] (state eq. 11, hybrid action eq. 12, reward eqs. 13-16 over the
 //! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
-//! [`train`]ing, and the metrics, tables and figures of Tables 3-4 and Figures 3-6, keyed by
-//! [`ControllerKind`] and [`Density`]. By default the
+//! [`train`]ing, the [`probe`] of a controller on the empty road, and the metrics, tables and
+//! figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
+//! [`ControllerKind`] under a name, so that several PASAC rows, [`rows`], sit side by side) and
+//! [`Density`]; every episode's reward is kept by term ([`reward::TermSums`]). By default the
 //! ego runs under the safety checks of SUMO's default modes for a vehicle driven over TraCI
 //! ([`env::EnvConfig::safety`]). Every reading the paper leaves open is a field of
 //! [`env::EnvConfig`] (the reward's gap cost and scale, the start protocol, the MPC's bound on
