@@ -213,31 +213,29 @@ impl TermSums {
 
     /// The mean of each term over `sums`.
     pub fn mean<'a>(sums: impl IntoIterator<Item = &'a TermSums>) -> TermSums {
-        let mut m = TermSums::default();
-        let mut n = 0usize;
+        let (mut acc, mut n) = ([0.0; 6], 0usize);
         for s in sums {
-            m.add_sums(s);
+            for (a, v) in acc.iter_mut().zip(s.values()) {
+                *a += v;
+            }
             n += 1;
         }
-        let k = 1.0 / n.max(1) as f64;
-        let [a, b, c, d, e, f] = m.values().map(|v| v * k);
+        let [
+            leader_gap,
+            follower_gap,
+            speed,
+            jerk,
+            lane_change,
+            collision,
+        ] = acc.map(|v| v / n.max(1) as f64);
         TermSums {
-            leader_gap: a,
-            follower_gap: b,
-            speed: c,
-            jerk: d,
-            lane_change: e,
-            collision: f,
+            leader_gap,
+            follower_gap,
+            speed,
+            jerk,
+            lane_change,
+            collision,
         }
-    }
-
-    fn add_sums(&mut self, s: &TermSums) {
-        self.leader_gap += s.leader_gap;
-        self.follower_gap += s.follower_gap;
-        self.speed += s.speed;
-        self.jerk += s.jerk;
-        self.lane_change += s.lane_change;
-        self.collision += s.collision;
     }
 }
 
@@ -401,6 +399,36 @@ impl RewardConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn term_sums_add_steps_and_average_episodes() {
+        let r = RewardConfig::default();
+        // A step 5 m inside d_safe of the leader, 1 m/s slow, changing lanes, colliding.
+        let t = r.terms(&StepQuantities {
+            d_p: 20.0,
+            d_f: 100.0,
+            v: 12.89,
+            jerk: 2.0,
+            dy: 3.2,
+            d_p_before: 20.0,
+            collided: true,
+            dt: 0.1,
+        });
+        let w = r.weights;
+        let s = 0.445;
+        assert!((t.leader_gap + s * w.w1 * 5.0).abs() < 1e-12);
+        assert_eq!(t.follower_gap, 0.0);
+        assert!((t.speed + s * w.w3 * 1.0).abs() < 1e-12);
+        assert!((t.leader_gap + t.follower_gap + t.speed - t.tracking).abs() < 1e-12);
+        let mut a = TermSums::default();
+        a.add(&t);
+        a.add(&t);
+        assert!((a.total() - 2.0 * t.total()).abs() < 1e-9);
+        assert_eq!(a.collision, -400.0);
+        let m = TermSums::mean([&a, &TermSums::default()]);
+        assert_eq!(m.collision, -200.0);
+        assert!((m.speed - t.speed).abs() < 1e-12);
+    }
 
     #[test]
     fn the_paper_pasac_row_costs_at_least_95_under_the_default_reading() {
