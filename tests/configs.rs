@@ -200,3 +200,52 @@ fn regression_a_partial_scenario_table_keeps_the_environments_start() {
     // Unknown fields are still refused inside the table.
     assert!(toml::from_str::<EnvConfig>("[scenario]\nstrat = 1").is_err());
 }
+
+#[test]
+fn learner_fields_config_lists_every_learner_field_at_its_default() {
+    let cfg = load("learner-fields.toml");
+    assert_eq!(cfg, TrainConfig::default());
+    let text = text("learner-fields.toml");
+    for field in [
+        "reward_scale",
+        "action",
+        "change_hold_s",
+        "alpha_discrete",
+        "target_entropy_discrete",
+        "n_step",
+        "reading",
+    ] {
+        assert!(
+            text.contains(field),
+            "{field} is not in configs/learner-fields.toml"
+        );
+    }
+}
+
+#[test]
+fn tuning_configs_parse_validate_and_the_tuned_one_is_t11_at_150k() {
+    let dir = format!("{}/configs/tuning", env!("CARGO_MANIFEST_DIR"));
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let cfg: TrainConfig = toml::from_str(&std::fs::read_to_string(&path).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        cfg.validate().unwrap();
+        // Each trial says why in its header.
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("# Tuning t"), "{}", path.display());
+        n += 1;
+    }
+    assert_eq!(n, 12);
+    let tuned = load("tuned.toml");
+    let t11 = load("tuning/t11-t10-hold3.toml");
+    assert_eq!(tuned.steps, 150_000);
+    assert_eq!(
+        TrainConfig {
+            steps: t11.steps,
+            checkpoint_every: t11.checkpoint_every,
+            ..tuned
+        },
+        t11
+    );
+}
