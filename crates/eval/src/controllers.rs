@@ -377,13 +377,27 @@ impl PasacController {
         #[allow(deprecated)]
         let device = Device::ndarray();
         let agent = Agent::load(path, device)?;
-        let mut this = Self::from_agent(agent, env)?;
-        if let Some(cfg) = crate::train::trained_config(path)? {
-            this.scale = cfg.env.obs;
-            this.reading = cfg.action;
-            this.hold = ChangeHold::new(cfg.change_hold_s, env.sim.dt);
-        }
-        Ok(this)
+        let this = Self::from_agent(agent, env)?;
+        Ok(match crate::train::trained_config(path)? {
+            Some(cfg) => this.with_learner(&cfg),
+            None => this,
+        })
+    }
+
+    /// Feeds the policy as `cfg` trained it: its observation reading (`cfg.env.obs`), its action
+    /// reading ([`TrainConfig::action`](crate::train::TrainConfig::action)) and its hold after a
+    /// lane change ([`TrainConfig::change_hold_s`](crate::train::TrainConfig::change_hold_s)).
+    pub fn with_learner(mut self, cfg: &crate::train::TrainConfig) -> Self {
+        self.scale = cfg.env.obs;
+        self.reading = cfg.action;
+        self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
+        self
+    }
+
+    /// Whether the policy keeps state within an episode (a hold after a lane change), so that
+    /// one instance must not act for several episodes at once.
+    pub fn is_stateful(&self) -> bool {
+        self.hold.hold > 0.0
     }
 
     /// The observation reading the policy is fed with.

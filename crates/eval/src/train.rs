@@ -252,12 +252,13 @@ pub struct PasacEnv {
 impl PasacEnv {
     /// Wraps `env`.
     pub fn new(env: LaneChangeEnv, bootstrap_at_road_end: bool) -> Self {
+        let dt = env.config().sim.dt;
         Self {
             env,
             bootstrap_at_road_end,
             reward_scale: 1.0,
             action: ActionReading::Accel,
-            hold: ChangeHold::new(0.0, 0.1),
+            hold: ChangeHold::new(0.0, dt),
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),

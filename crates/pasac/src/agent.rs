@@ -619,7 +619,9 @@ impl Agent {
                 .iter()
                 .rev()
                 .fold(0.0f32, |acc, (_, _, r)| r + gamma * acc);
-            let (obs, action, _) = self.pending.pop_front().expect("non-empty");
+            let Some((obs, action, _)) = self.pending.pop_front() else {
+                break;
+            };
             self.buffer.push_n_step(
                 Transition {
                     obs: &obs,

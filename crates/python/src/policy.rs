@@ -6,6 +6,7 @@ use std::path::Path;
 
 use lanechange_eval::controllers::{Controller, PasacController, TlaccController};
 use lanechange_eval::env::{Action, EnvConfig, Observation};
+use lanechange_eval::train::TrainConfig;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -159,37 +160,68 @@ pub struct PasacCore {
     ctrl: PasacController,
     bytes: Vec<u8>,
     json: String,
+    /// The `train_config.json` the checkpoint was trained with, as JSON ("" without one): what
+    /// only the learner sees (its action reading, its hold after a lane change) travels in it.
+    learner_json: String,
 }
 
 impl PasacCore {
-    fn from_parts(bytes: Vec<u8>, json: &str) -> PyResult<Self> {
+    fn from_parts(bytes: Vec<u8>, json: &str, learner_json: &str) -> PyResult<Self> {
         let cfg = read_env_config(Some(json), None, None)?;
         #[allow(deprecated)]
         let device = pasac::Device::ndarray();
         let agent =
             pasac::Agent::from_checkpoint_bytes(&bytes, device).map_err(|e| to_py(e.into()))?;
+        let mut ctrl = PasacController::from_agent(agent, &cfg).map_err(to_py)?;
+        if !learner_json.is_empty() {
+            let learner: TrainConfig = serde_json::from_str(learner_json)
+                .map_err(|e| value_error(format!("train_config.json: {e}")))?;
+            // The environment config given here keeps its observation reading.
+            let mut learner = learner;
+            learner.env.obs = cfg.obs;
+            ctrl = ctrl.with_learner(&learner);
+        }
         Ok(Self {
-            ctrl: PasacController::from_agent(agent, &cfg).map_err(to_py)?,
+            ctrl,
             bytes,
             json: serde_json::to_string(&cfg).map_err(|e| value_error(e.to_string()))?,
+            learner_json: learner_json.to_string(),
         })
     }
 }
 
 #[pymethods]
 impl PasacCore {
-    /// Loads the checkpoint at `path` for the environment config `config_json`.
+    /// Loads the checkpoint at `path` for the environment config `config_json`, fed as the
+    /// `train_config.json` beside it says (its action reading and hold), if there is one.
     #[staticmethod]
     fn load(path: &str, config_json: &str) -> PyResult<Self> {
         let bytes = std::fs::read(Path::new(path))
             .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{path}: {e}")))?;
-        Self::from_parts(bytes, config_json)
+        let learner = lanechange_eval::train::trained_config(Path::new(path)).map_err(to_py)?;
+        let learner_json = match learner {
+            Some(l) => serde_json::to_string(&l).map_err(|e| value_error(e.to_string()))?,
+            None => String::new(),
+        };
+        Self::from_parts(bytes, config_json, &learner_json)
     }
 
-    /// Rebuilds a policy from checkpoint bytes (what pickling stores).
+    /// Rebuilds a policy from checkpoint bytes and its learner config (what pickling stores).
     #[staticmethod]
-    fn from_bytes(data: &[u8], config_json: &str) -> PyResult<Self> {
-        Self::from_parts(data.to_vec(), config_json)
+    #[pyo3(signature = (data, config_json, learner_json = ""))]
+    fn from_bytes(data: &[u8], config_json: &str, learner_json: &str) -> PyResult<Self> {
+        Self::from_parts(data.to_vec(), config_json, learner_json)
+    }
+
+    /// Forgets the episode (the hold after a lane change, when the policy has one).
+    fn reset(&mut self) {
+        self.ctrl.reset();
+    }
+
+    /// The learner config the policy was trained with, as JSON ("" without one).
+    #[getter]
+    fn learner_json(&self) -> String {
+        self.learner_json.clone()
     }
 
     /// The deterministic action for one state vector.
@@ -209,6 +241,13 @@ impl PasacCore {
         py: Python<'py>,
         states: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
+        if self.ctrl.is_stateful() {
+            return Err(value_error(
+                "this policy holds after a lane change (train_config.json's change_hold_s), so \
+                 it keeps state per episode: act on each environment with its own policy, \
+                 calling reset() at every episode start",
+            ));
+        }
         let view = states.as_array();
         let obs = rows(&view)?;
         let ctrl = &mut self.ctrl;

@@ -65,6 +65,27 @@ def test_pasac_from_python_gives_compares_episodes(table3, root, density):
         check(rows, env, lanechange.PasacPolicy.load(root / ckpt, env_cfg))
 
 
+@pytest.mark.parametrize("density", [0.11, 0.05, 0.2])
+def test_tuned_pasac_from_python_gives_compares_episodes(table3, root, density):
+    # The tuned row is fed as it was trained: the centred observation, the acceleration's
+    # change as the action and the 3 s hold, all from its train_config.json.
+    env_cfg, episodes = table3
+    ckpt = "checkpoints/tuned/seed201/final.pasac"
+    rows = [
+        e for e in episodes
+        if e["controller"] == "pasac-tuned" and e["density"] == density and e["checkpoint"] == ckpt
+    ]
+    assert len(rows) == 100
+    env = lanechange.LaneChangeEnv(env_cfg, density=density)
+    policy = lanechange.PasacPolicy.load(root / ckpt)
+    check(rows, env, policy)
+    q = pickle.loads(pickle.dumps(policy))
+    check(rows[:3], env, q)
+    state = env.reset(seed=1)[1]["state"]
+    with pytest.raises(ValueError, match="change_hold_s"):
+        policy.act_batch(np.stack([state, state]))
+
+
 def test_batched_policies_match_the_single_ones(root):
     vec = lanechange.LaneChangeVectorEnv(6)
     obs, info = vec.reset(seed=20)

@@ -94,7 +94,8 @@ class PasacPolicy:
     def load(cls, path: str | os.PathLike[str], config: ConfigLike = None) -> "PasacPolicy":
         """Loads a checkpoint written by the Rust side (``final.pasac``). The observation scale
         comes from ``config``, else from the ``train_config.json`` beside the checkpoint, else
-        the default."""
+        the default; the action reading and the hold after a lane change (what only the learner
+        sees) always come from that ``train_config.json`` when there is one."""
         p = Path(path)
         if config is None:
             beside = p.parent / "train_config.json"
@@ -103,7 +104,9 @@ class PasacPolicy:
         return cls(_lanechange.PasacCore.load(os.fspath(p), env_config_json(config)))
 
     def reset(self) -> None:
-        """Does nothing (the policy keeps no state); for symmetry with :class:`TlaccPolicy`."""
+        """Starts an episode: forgets the last lane change, for a policy trained with a hold
+        after lane changes (``change_hold_s``); otherwise the policy keeps no state."""
+        self._core.reset()
 
     def act(self, state: StateLike) -> tuple[int, np.ndarray]:
         """The action for one state vector (or an ``info`` dict holding one)."""
@@ -116,8 +119,9 @@ class PasacPolicy:
         return self._core.act_batch(_states(states))
 
     def __reduce__(self) -> tuple[Any, ...]:
-        return (_rebuild_pasac, (self._core.checkpoint_bytes(), self._core.config_json))
+        return (_rebuild_pasac, (self._core.checkpoint_bytes(), self._core.config_json,
+                                 self._core.learner_json))
 
 
-def _rebuild_pasac(data: bytes, config_json: str) -> PasacPolicy:
-    return PasacPolicy(_lanechange.PasacCore.from_bytes(data, config_json))
+def _rebuild_pasac(data: bytes, config_json: str, learner_json: str = "") -> PasacPolicy:
+    return PasacPolicy(_lanechange.PasacCore.from_bytes(data, config_json, learner_json))
