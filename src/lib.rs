@@ -10,6 +10,7 @@
 //! - [`pasac`]: the hybrid-action Soft Actor-Critic on burn.
 //! - [`eval`]: the lane-change environment, controllers, experiments, tables and plots.
 //! - [`hybrid_envs`]: the Platform and Hard Move benchmarks, ported from the originals.
+//! - [`interrupt`]: SIGINT / SIGTERM as a request to stop at a training state.
 //!
 //! ```
 //! use lanechange::traffic_sim::{EgoEpisode, ScenarioConfig, SimConfig};
@@ -19,6 +20,8 @@
 //! assert!(ep.ego()?.pos > 50.0);
 //! # Ok::<(), lanechange::traffic_sim::SimError>(())
 //! ```
+
+pub mod interrupt;
 
 pub use hybrid_envs;
 pub use lanechange_eval as eval;

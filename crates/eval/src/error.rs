@@ -39,6 +39,17 @@ pub enum EvalError {
         /// The cause.
         source: std::io::Error,
     },
+    /// The disk holding an output folder has less room than the run's first write needs
+    /// (checked before any training).
+    #[error("{path}: {available} bytes free, the first training state needs about {need}")]
+    NoSpace {
+        /// The folder.
+        path: String,
+        /// Bytes needed.
+        need: u64,
+        /// Bytes available.
+        available: u64,
+    },
     /// A config file does not parse.
     #[error("config {path}: {reason}")]
     Config {

@@ -1,16 +1,20 @@
 //! Training PASAC on the lane-change environment (Algorithm 1 with Table 2's hyperparameters):
-//! the loop, its CSV log and its checkpoints.
+//! the config, the environment as the learner sees it, and (in [`run`] and [`resume`]) the loop,
+//! its CSV log, its checkpoints and its training states.
+
+mod resume;
+mod run;
+
+pub use resume::{config_differences, resume_config};
+pub use run::{
+    Progress, StateOptions, StepControl, TrainOutcome, TrainRun, train, train_until, train_with,
+};
 
 use std::cell::Cell;
-use std::fs::File;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::rc::Rc;
 
-use std::ops::ControlFlow;
-
-use pasac::{
-    Agent, Bound, Device, HybridAction, HybridActionSpace, PasacConfig, StepOutcome, TrainEvent,
-};
+use pasac::{Bound, HybridAction, HybridActionSpace, PasacConfig, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 use crate::controllers::ChangeHold;
@@ -179,50 +183,11 @@ pub fn training_episode_seed(seed: u64, k: u64) -> u64 {
     (seed.wrapping_mul(1_000_003).wrapping_add(k)) & ((1u64 << 40) - 1)
 }
 
-/// Progress reported after every finished episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    /// Environment steps so far.
-    pub step: u64,
-    /// The finished episode's log row.
-    pub row: TrainLogRow,
-}
-
-/// What a run produced.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainOutcome {
-    /// The final checkpoint.
-    pub checkpoint: PathBuf,
-    /// The CSV log.
-    pub log: PathBuf,
-    /// Episodes finished.
-    pub episodes: u64,
-    /// The step at which `on_step` stopped the run (see [`train_until`]), if it did; the final
-    /// checkpoint holds the agent as it stood then.
-    pub stopped_at: Option<u64>,
-}
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     move |source| EvalError::Io {
         path: path.display().to_string(),
         source,
     }
-}
-
-#[derive(Default)]
-struct Means {
-    n: u32,
-    q: f64,
-    v: f64,
-    pi: f64,
-    ent: f64,
-    qm: f64,
-    ent_c: f64,
-    ent_d: f64,
-    std: f64,
-    alpha: f64,
-    alpha_d: f64,
-    td: f64,
 }
 
 /// What the adapter saw of the episode in progress, for the log row.
@@ -331,154 +296,6 @@ impl pasac::Environment for PasacEnv {
             truncated: s.truncated || road_end,
         })
     }
-}
-
-/// Trains a fresh agent for `cfg.steps` steps, writing `train_log.csv`, `train_config.json`,
-/// periodic `checkpoint_<step>.pasac` and `final.pasac` into `out`. `on_step` is called after
-/// every environment step with the step count (for a progress bar), `on_episode` after every
-/// finished episode. Episode `k` of the run has seed [`training_episode_seed`]`(cfg.seed, k)`.
-pub fn train(
-    cfg: &TrainConfig,
-    out: &Path,
-    mut on_step: impl FnMut(u64),
-    on_episode: impl FnMut(Progress),
-) -> Result<TrainOutcome> {
-    train_until(
-        cfg,
-        out,
-        |step| {
-            on_step(step);
-            ControlFlow::Continue(())
-        },
-        on_episode,
-    )
-}
-
-/// [`train`] with a stop: when `on_step` breaks, the run ends after that step and writes
-/// `final.pasac` as the agent stands ([`TrainOutcome::stopped_at`]).
-pub fn train_until(
-    cfg: &TrainConfig,
-    out: &Path,
-    mut on_step: impl FnMut(u64) -> ControlFlow<()>,
-    mut on_episode: impl FnMut(Progress),
-) -> Result<TrainOutcome> {
-    cfg.validate()?;
-    std::fs::create_dir_all(out).map_err(io(out))?;
-    let cfg_path = out.join("train_config.json");
-    let json = serde_json::to_string_pretty(cfg).map_err(|e| invalid("config", e.to_string()))?;
-    std::fs::write(&cfg_path, json).map_err(io(&cfg_path))?;
-    #[allow(deprecated)]
-    let device = Device::ndarray();
-    let mut agent = Agent::new(
-        cfg.pasac.clone(),
-        OBS_DIM,
-        learner_action_space(&cfg.env, &cfg.action)?,
-        device,
-        cfg.seed,
-    )?;
-    let log_path = out.join("train_log.csv");
-    let mut log = csv::Writer::from_writer(File::create(&log_path).map_err(io(&log_path))?);
-    let env = LaneChangeEnv::new(cfg.env, training_episode_seed(cfg.seed, 0))?;
-    let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end)
-        .with_reward_scale(cfg.reward_scale)
-        .with_action_reading(cfg.action)
-        .with_change_hold(cfg.change_hold_s);
-    let finished = env.finished.clone();
-    let mut means = Means::default();
-    let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);
-    let mut episodes = 0u64;
-    let mut last_step = 0u64;
-    let result = pasac::train(
-        &mut agent,
-        &mut env,
-        cfg.steps,
-        |k| Some(training_episode_seed(cfg.seed, k)),
-        |agent, event| -> ControlFlow<Option<EvalError>> {
-            match event {
-                TrainEvent::Update(u) => {
-                    means.n += 1;
-                    means.q += f64::from(u.q_loss);
-                    means.v += f64::from(u.v_loss);
-                    means.pi += f64::from(u.actor_loss);
-                    means.ent += f64::from(u.entropy);
-                    means.qm += f64::from(0.5 * (u.q1_mean + u.q2_mean));
-                    means.ent_c += f64::from(u.entropy_continuous);
-                    means.ent_d += f64::from(u.entropy_discrete);
-                    means.std += f64::from(u.continuous_std) * accel_half_range;
-                    means.alpha += f64::from(u.alpha);
-                    means.alpha_d += f64::from(u.alpha_discrete);
-                    means.td += f64::from(u.td_error_rms);
-                }
-                TrainEvent::EpisodeEnd {
-                    episode, env_steps, ..
-                } => {
-                    episodes = episode;
-                    let ep = finished.get();
-                    let n = f64::from(means.n.max(1));
-                    let row = TrainLogRow {
-                        step: env_steps,
-                        episode,
-                        episode_reward: ep.reward,
-                        episode_steps: ep.steps,
-                        q_loss: means.q / n,
-                        v_loss: means.v / n,
-                        policy_loss: means.pi / n,
-                        entropy: means.ent / n,
-                        q_mean: means.qm / n,
-                        collided: ep.collided,
-                        entropy_accel: means.ent_c / n,
-                        entropy_lane: means.ent_d / n,
-                        accel_std: means.std / n,
-                        alpha: means.alpha / n,
-                        alpha_lane: means.alpha_d / n,
-                        td_error_rms: means.td / n,
-                    };
-                    if let Err(e) = log.serialize(row) {
-                        return ControlFlow::Break(Some(invalid("train log", e.to_string())));
-                    }
-                    if let Err(e) = log.flush() {
-                        return ControlFlow::Break(Some(io(&log_path)(e)));
-                    }
-                    on_episode(Progress {
-                        step: env_steps,
-                        row,
-                    });
-                    means = Means::default();
-                }
-                TrainEvent::StepEnd { step } => {
-                    if cfg.checkpoint_every > 0
-                        && step % cfg.checkpoint_every == 0
-                        && step < cfg.steps
-                        && let Err(e) = agent.save(out.join(format!("checkpoint_{step}.pasac")))
-                    {
-                        return ControlFlow::Break(Some(e.into()));
-                    }
-                    last_step = step;
-                    if on_step(step).is_break() {
-                        return ControlFlow::Break(None);
-                    }
-                }
-            }
-            ControlFlow::Continue(())
-        },
-    );
-    let outcome = result.map_err(|e| match e {
-        pasac::TrainError::Env { source, .. } => source,
-        other => invalid("training", other.to_string()),
-    })?;
-    let stopped_at = match outcome.stopped {
-        Some(Some(e)) => return Err(e),
-        Some(None) => Some(last_step),
-        None => None,
-    };
-    let checkpoint = out.join("final.pasac");
-    agent.save(&checkpoint)?;
-    Ok(TrainOutcome {
-        checkpoint,
-        log: log_path,
-        episodes,
-        stopped_at,
-    })
 }
 
 /// The `train_config.json` that [`train`] wrote beside `checkpoint`: `None` without one, an error

@@ -2,7 +2,8 @@
 
 use burn::module::Param;
 use burn::tensor::{Device, Tensor, TensorData};
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
@@ -131,9 +132,9 @@ pub struct Agent {
     pub(crate) updates: u64,
     /// Host copies of the target V's tensors (host optimiser mode), for a fused Polyak loop.
     target_host: Vec<Vec<f32>>,
-    buffer: ReplayBuffer,
-    act_rng: StdRng,
-    update_rng: StdRng,
+    pub(crate) buffer: ReplayBuffer,
+    pub(crate) act_rng: ChaCha12Rng,
+    pub(crate) update_rng: ChaCha12Rng,
     batch: Batch,
     unit: Vec<f32>,
     head: Vec<f32>,
@@ -144,7 +145,7 @@ pub struct Agent {
     host_logp_const_heads: Vec<f32>,
     /// Under `n_step > 1`: the episode's last steps not yet stored, `(obs, encoded action,
     /// reward)`, oldest first.
-    pending: std::collections::VecDeque<(Vec<f32>, Vec<f32>, f32)>,
+    pub(crate) pending: std::collections::VecDeque<(Vec<f32>, Vec<f32>, f32)>,
     /// The critic's view of actions under `CriticInput::Executed` / `ExecutedCode` (`None`:
     /// the raw output).
     executed_view: Option<ExecutedView>,
@@ -195,7 +196,7 @@ impl Agent {
             None => AdamMode::Device,
         };
         // Independent streams for initialisation, acting, replay sampling and update noise.
-        let mut init_rng = StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0001);
+        let mut init_rng = ChaCha12Rng::seed_from_u64(seed ^ 0x5eed_0000_0000_0001);
         let critic_act_dim = critic_action_dim(config.critic_input, &action_space);
         let coded_heads = match config.param_heads {
             ParamHeads::PerAction => None,
@@ -246,8 +247,8 @@ impl Agent {
                 act_dim,
                 seed ^ 0x5eed_0000_0000_0003,
             )?,
-            act_rng: StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0002),
-            update_rng: StdRng::seed_from_u64(seed ^ 0x5eed_0000_0000_0004),
+            act_rng: ChaCha12Rng::seed_from_u64(seed ^ 0x5eed_0000_0000_0002),
+            update_rng: ChaCha12Rng::seed_from_u64(seed ^ 0x5eed_0000_0000_0004),
             adam_actor,
             adam_critic,
             adam_value,
@@ -1073,8 +1074,8 @@ impl Agent {
         self.target_host.clear(); // re-read from the loaded target V
         // Fresh random streams that do not replay the ones before the save.
         let mix = self.seed ^ env_steps.rotate_left(17) ^ updates.rotate_left(41);
-        self.act_rng = StdRng::seed_from_u64(mix ^ 0x5eed_0000_0000_0012);
-        self.update_rng = StdRng::seed_from_u64(mix ^ 0x5eed_0000_0000_0014);
+        self.act_rng = ChaCha12Rng::seed_from_u64(mix ^ 0x5eed_0000_0000_0012);
+        self.update_rng = ChaCha12Rng::seed_from_u64(mix ^ 0x5eed_0000_0000_0014);
         Ok(())
     }
 }

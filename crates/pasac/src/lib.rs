@@ -147,6 +147,7 @@ pub mod nets;
 pub mod perf;
 pub mod replay;
 pub mod space;
+pub mod state;
 pub mod toy;
 
 pub use agent::{Agent, UpdateGradients, UpdateStats};

@@ -9,9 +9,10 @@
 use burn::module::{Module, Param, ParamId};
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor, TensorData, module::linear};
-use rand::{Rng, rngs::StdRng};
+use rand::Rng;
+use rand_chacha::ChaCha12Rng;
 
-fn uniform(rng: &mut StdRng, n: usize, bound: f32) -> Vec<f32> {
+fn uniform(rng: &mut ChaCha12Rng, n: usize, bound: f32) -> Vec<f32> {
     (0..n).map(|_| rng.random_range(-bound..bound)).collect()
 }
 
@@ -26,7 +27,7 @@ pub struct Dense {
 
 impl Dense {
     /// A layer initialised like PyTorch's `nn.Linear` from `rng`.
-    pub fn new(d_in: usize, d_out: usize, rng: &mut StdRng, device: &Device) -> Self {
+    pub fn new(d_in: usize, d_out: usize, rng: &mut ChaCha12Rng, device: &Device) -> Self {
         let k = 1.0 / (d_in as f32).sqrt();
         let w = uniform(rng, d_in * d_out, k);
         let b = uniform(rng, d_out, k);
@@ -56,7 +57,7 @@ impl Mlp {
         d_in: usize,
         hidden: &[usize],
         d_out: usize,
-        rng: &mut StdRng,
+        rng: &mut ChaCha12Rng,
         device: &Device,
     ) -> Self {
         let mut dims = vec![d_in];
@@ -145,7 +146,13 @@ pub struct StackedDense {
 
 impl StackedDense {
     /// `n` independently initialised layers, stacked.
-    pub fn new(n: usize, d_in: usize, d_out: usize, rng: &mut StdRng, device: &Device) -> Self {
+    pub fn new(
+        n: usize,
+        d_in: usize,
+        d_out: usize,
+        rng: &mut ChaCha12Rng,
+        device: &Device,
+    ) -> Self {
         let k = 1.0 / (d_in as f32).sqrt();
         // Same draw order as `n` `Dense::new` calls: Q1's weight and bias, then Q2's, ...
         let (mut w, mut b) = (Vec::with_capacity(n * d_in * d_out), Vec::new());
@@ -174,7 +181,13 @@ pub struct QEnsemble {
 
 impl QEnsemble {
     /// `n` MLPs `d_in -> hidden... -> 1`.
-    pub fn new(n: usize, d_in: usize, hidden: &[usize], rng: &mut StdRng, device: &Device) -> Self {
+    pub fn new(
+        n: usize,
+        d_in: usize,
+        hidden: &[usize],
+        rng: &mut ChaCha12Rng,
+        device: &Device,
+    ) -> Self {
         let mut dims = vec![d_in];
         dims.extend_from_slice(hidden);
         dims.push(1);
@@ -263,7 +276,7 @@ impl Networks {
     /// Fresh networks of the given sizes; the target V starts as a copy of V (Algorithm 1:
     /// `psi_hat <- psi`), and the averaged actor, when `sizes` asks for one, as a copy of the
     /// actor.
-    pub fn new(sizes: &NetworkSizes<'_>, rng: &mut StdRng, device: &Device) -> Self {
+    pub fn new(sizes: &NetworkSizes<'_>, rng: &mut ChaCha12Rng, device: &Device) -> Self {
         let (o, h) = (sizes.obs_dim, sizes.hidden);
         let actor = Mlp::new(o, h, 2 * sizes.actor_dim, rng, device);
         let critic = QEnsemble::new(sizes.critics, o + sizes.critic_act_dim, h, rng, device);
@@ -418,7 +431,7 @@ mod tests {
     #[test]
     fn param_count_is_what_new_allocates() {
         let device = crate::backend::device("default").expect("a CPU backend");
-        let mut rng = StdRng::seed_from_u64(0);
+        let mut rng = ChaCha12Rng::seed_from_u64(0);
         let allocated = |nets: &Networks| -> usize {
             nets.actor
                 .tensors()

@@ -1,6 +1,7 @@
 //! Fixed-capacity replay buffer on flat `f32` storage with seeded uniform sampling.
 
-use rand::{Rng, SeedableRng, rngs::StdRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 
 use crate::error::{DataError, check_finite, check_len};
 
@@ -75,7 +76,7 @@ pub struct ReplayBuffer {
     bootstrap: Vec<f32>,
     len: usize,
     next: usize,
-    rng: StdRng,
+    rng: ChaCha12Rng,
 }
 
 impl ReplayBuffer {
@@ -120,7 +121,7 @@ impl ReplayBuffer {
             bootstrap: Vec::new(),
             len: 0,
             next: 0,
-            rng: StdRng::seed_from_u64(seed),
+            rng: ChaCha12Rng::seed_from_u64(seed),
         })
     }
 
@@ -270,6 +271,106 @@ fn grow<T: Copy>(v: &mut Vec<T>, values: &[T], full: usize) {
         v.reserve_exact(want.min(full - v.len()));
     }
     v.extend_from_slice(values);
+}
+
+/// A replay buffer's shape, cursor and sampling stream: what a training state stores beside its
+/// contents ([`crate::state`]).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ReplayShape {
+    pub(crate) capacity: usize,
+    pub(crate) obs_dim: usize,
+    pub(crate) act_dim: usize,
+    pub(crate) len: usize,
+    pub(crate) next: usize,
+    pub(crate) rng: ChaCha12Rng,
+}
+
+impl ReplayBuffer {
+    pub(crate) fn shape(&self) -> ReplayShape {
+        ReplayShape {
+            capacity: self.capacity,
+            obs_dim: self.obs_dim,
+            act_dim: self.act_dim,
+            len: self.len,
+            next: self.next,
+            rng: self.rng.clone(),
+        }
+    }
+
+    /// Bytes [`write_contents`](Self::write_contents) appends.
+    pub(crate) fn contents_len(&self) -> usize {
+        let n = self.rewards.len();
+        4 * (2 * self.obs.len() + self.actions.len() + 2 * n) + 2 * n
+    }
+
+    /// Appends the stored transitions: observations, next observations, actions, rewards and
+    /// bootstrap factors as little-endian `f32`, then the terminal and truncation flags as bytes.
+    pub(crate) fn write_contents(&self, out: &mut Vec<u8>) {
+        for v in [
+            &self.obs,
+            &self.next_obs,
+            &self.actions,
+            &self.rewards,
+            &self.bootstrap,
+        ] {
+            out.extend(v.iter().flat_map(|x| x.to_le_bytes()));
+        }
+        out.extend(self.terminated.iter().map(|&b| u8::from(b)));
+        out.extend(self.truncated.iter().map(|&b| u8::from(b)));
+    }
+
+    /// The buffer [`shape`](Self::shape) and [`write_contents`](Self::write_contents) describe.
+    pub(crate) fn from_contents(
+        shape: ReplayShape,
+        bytes: &[u8],
+    ) -> Result<Self, crate::error::CheckpointError> {
+        let bad =
+            |what: String| crate::error::CheckpointError::Corrupt(format!("replay buffer: {what}"));
+        let mut buf = Self::new(shape.capacity, shape.obs_dim, shape.act_dim, 0)
+            .map_err(|e| bad(e.to_string()))?;
+        let (o, a) = (shape.obs_dim, shape.act_dim);
+        // Storage holds min(pushed, capacity) transitions; `len` counts the same.
+        let n = shape.len;
+        if n > shape.capacity
+            || shape.next >= shape.capacity
+            || (n < shape.capacity && shape.next != n)
+        {
+            return Err(bad(format!(
+                "cursor {} and length {n} do not fit a capacity of {}",
+                shape.next, shape.capacity
+            )));
+        }
+        let want = n
+            .checked_mul(8 * o + 4 * a + 10)
+            .ok_or_else(|| bad("length overflows".into()))?;
+        if bytes.len() != want {
+            return Err(bad(format!(
+                "{} bytes for {n} transitions that need {want}",
+                bytes.len()
+            )));
+        }
+        let mut at = 0;
+        let mut floats = |count: usize| -> Vec<f32> {
+            let v = bytes[at..at + 4 * count]
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect();
+            at += 4 * count;
+            v
+        };
+        buf.obs = floats(n * o);
+        buf.next_obs = floats(n * o);
+        buf.actions = floats(n * a);
+        buf.rewards = floats(n);
+        buf.bootstrap = floats(n);
+        let flags = &bytes[bytes.len() - 2 * n..];
+        buf.terminated = flags[..n].iter().map(|&b| b != 0).collect();
+        buf.truncated = flags[n..].iter().map(|&b| b != 0).collect();
+        buf.len = n;
+        buf.next = shape.next;
+        buf.rng = shape.rng;
+        Ok(buf)
+    }
 }
 
 #[cfg(test)]
