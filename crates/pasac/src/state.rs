@@ -354,3 +354,95 @@ impl StateDir {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Bound, HybridActionSpace, PasacConfig, Transition};
+
+    fn agent_with_replay() -> Agent {
+        let space = HybridActionSpace::new(2, vec![Bound::new(-1.0, 1.0)], vec![]).unwrap();
+        let cfg = PasacConfig {
+            hidden: vec![8],
+            batch_size: 4,
+            buffer_size: 16,
+            learning_starts: 4,
+            ..Default::default()
+        };
+        let device = crate::backend::device("default").unwrap();
+        let mut agent = Agent::new(cfg, 3, space, device, 11).unwrap();
+        let mut obs = [0.1f32, -0.2, 0.3];
+        for i in 0..20 {
+            let action = agent.act(&obs).unwrap();
+            let next = [obs[1], obs[2], i as f32 * 0.01];
+            agent
+                .observe(Transition {
+                    obs: &obs,
+                    action: &action,
+                    reward: -0.5,
+                    next_obs: &next,
+                    terminated: false,
+                    truncated: i % 7 == 6,
+                })
+                .unwrap();
+            agent.update().unwrap();
+            obs = next;
+        }
+        agent
+    }
+
+    #[test]
+    fn a_decoded_state_goes_on_exactly_as_the_agent_it_came_from() {
+        let mut a = agent_with_replay();
+        let device = a.device().clone();
+        let mut b = decode(&encode(&a, b"x").unwrap(), device).unwrap().agent;
+        let obs = [0.3f32, 0.1, -0.1];
+        for _ in 0..5 {
+            assert_eq!(a.act(&obs).unwrap(), b.act(&obs).unwrap());
+            let (sa, sb) = (a.update().unwrap().unwrap(), b.update().unwrap().unwrap());
+            assert_eq!(sa.q_loss.to_bits(), sb.q_loss.to_bits());
+        }
+        assert_eq!(a.to_checkpoint_bytes().unwrap(), b.to_checkpoint_bytes().unwrap());
+    }
+
+    #[test]
+    fn another_version_is_a_typed_error_and_damage_is_corrupt() {
+        let a = agent_with_replay();
+        let device = a.device().clone();
+        let bytes = encode(&a, b"").unwrap();
+        let mut other = bytes.clone();
+        other[8..12].copy_from_slice(&2u32.to_le_bytes());
+        assert!(matches!(
+            decode(&other, device.clone()),
+            Err(CheckpointError::UnsupportedVersion {
+                found: 2,
+                supported: 1
+            })
+        ));
+        let truncated = &bytes[..bytes.len() - 10];
+        assert!(matches!(
+            decode(truncated, device.clone()),
+            Err(CheckpointError::Corrupt(_))
+        ));
+        let mut flipped = bytes;
+        let at = flipped.len() - 20;
+        flipped[at] ^= 1;
+        assert!(matches!(
+            decode(&flipped, device),
+            Err(CheckpointError::Corrupt(_))
+        ));
+    }
+
+    #[test]
+    fn std_rng_and_chacha12_give_the_same_streams() {
+        // The committed checkpoints were trained with rand's StdRng; the states name its
+        // generator so that they can serialise it.
+        use rand::{Rng, SeedableRng};
+        let mut a = rand::rngs::StdRng::seed_from_u64(42);
+        let mut b = ChaCha12Rng::seed_from_u64(42);
+        for _ in 0..1000 {
+            assert_eq!(a.random::<u64>(), b.random::<u64>());
+            assert_eq!(a.random_range(0..977usize), b.random_range(0..977usize));
+        }
+    }
+}

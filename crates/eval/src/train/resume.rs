@@ -181,7 +181,23 @@ fn state_bytes(agent: &pasac::Agent, transitions: usize) -> Result<u64> {
     Ok(checkpoint + per * transitions as u64 + (1 << 20))
 }
 
-/// Checks, before any training, that `out` can be written and has room for the run's first
+fn io_at(out: &Path) -> impl Fn(std::io::Error) -> EvalError + '_ {
+    move |source| EvalError::Io {
+        path: out.display().to_string(),
+        source,
+    }
+}
+
+/// Makes `out` and checks that a file can be written in it.
+pub(crate) fn ensure_writable(out: &Path) -> Result<()> {
+    let io = io_at(out);
+    std::fs::create_dir_all(out).map_err(&io)?;
+    let probe = out.join(format!(".write-check.{}", std::process::id()));
+    std::fs::write(&probe, b"lanechange").map_err(&io)?;
+    std::fs::remove_file(&probe).map_err(&io)
+}
+
+/// Checks, before any training, that the disk under `out` has room for the run's first
 /// training state.
 pub(crate) fn preflight(
     out: &Path,
@@ -189,14 +205,7 @@ pub(crate) fn preflight(
     opts: StateOptions,
     agent: &pasac::Agent,
 ) -> Result<()> {
-    let io = |source| EvalError::Io {
-        path: out.display().to_string(),
-        source,
-    };
-    std::fs::create_dir_all(out).map_err(io)?;
-    let probe = out.join(format!(".write-check.{}", std::process::id()));
-    std::fs::write(&probe, b"lanechange").map_err(io)?;
-    std::fs::remove_file(&probe).map_err(io)?;
+    let io = io_at(out);
     // The first state comes at the first episode boundary after `every` steps (or at a
     // suspension, which is no later): the replay then holds at most `every` plus one episode.
     let max_episode = (cfg.env.scenario.time_limit / cfg.env.sim.dt)

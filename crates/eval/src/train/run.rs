@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use pasac::state::StateDir;
 use pasac::{Agent, Device, TrainEvent};
 
-use super::resume::{RunState, check_resumable, preflight};
+use super::resume::{RunState, check_resumable, ensure_writable, preflight};
 use super::{PasacEnv, TrainConfig, learner_action_space, training_episode_seed};
 use crate::env::{LaneChangeEnv, OBS_DIM};
 use crate::error::{EvalError, Result, invalid};
@@ -311,6 +311,7 @@ impl TrainRun {
     /// [`EvalError::NoSpace`] for a disk too full for the first state.
     pub fn prepare(cfg: &TrainConfig, out: &Path, opts: StateOptions) -> Result<Self> {
         cfg.validate()?;
+        ensure_writable(out)?;
         let states = StateDir::new(out);
         let start = start(cfg, opts, &states)?;
         preflight(out, cfg, opts, &start.agent)?;
