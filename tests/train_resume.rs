@@ -66,7 +66,14 @@ fn uninterrupted() -> Vec<(String, Vec<u8>)> {
 
 fn train_uninterrupted() -> Vec<(String, Vec<u8>)> {
     let dir = fresh_dir("reference");
-    train_with(&config(), &dir, opts(false), |_| StepControl::Continue, |_| {}).expect("trains");
+    train_with(
+        &config(),
+        &dir,
+        opts(false),
+        |_| StepControl::Continue,
+        |_| {},
+    )
+    .expect("trains");
     let files = outputs(&dir);
     let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(
@@ -127,7 +134,10 @@ fn child_until(dir: &Path, at: u64) -> Child {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-            if let Some(step) = line.strip_prefix("step ").and_then(|s| s.parse::<u64>().ok()) {
+            if let Some(step) = line
+                .strip_prefix("step ")
+                .and_then(|s| s.parse::<u64>().ok())
+            {
                 let _ = tx.send(step);
             }
         }
@@ -141,7 +151,14 @@ fn child_until(dir: &Path, at: u64) -> Child {
 }
 
 fn resume(dir: &Path) -> lanechange::eval::train::TrainOutcome {
-    train_with(&config(), dir, opts(true), |_| StepControl::Continue, |_| {}).expect("resumes")
+    train_with(
+        &config(),
+        dir,
+        opts(true),
+        |_| StepControl::Continue,
+        |_| {},
+    )
+    .expect("resumes")
 }
 
 #[test]
@@ -153,7 +170,9 @@ fn sigkill_at_three_steps_then_resume_gives_the_uninterrupted_files() {
         child.kill().expect("SIGKILL");
         child.wait().expect("reaped");
         let outcome = resume(&dir);
-        let resumed = outcome.resumed_at.expect("a state was there to resume from");
+        let resumed = outcome
+            .resumed_at
+            .expect("a state was there to resume from");
         assert!(
             resumed > 0 && resumed <= at,
             "resumed at {resumed}, killed at {at}"
@@ -241,7 +260,14 @@ fn a_state_from_another_seed_or_config_is_rejected() {
 #[test]
 fn a_larger_step_total_continues_to_it() {
     let dir = fresh_dir("extend");
-    train_with(&config(), &dir, opts(false), |_| StepControl::Continue, |_| {}).expect("trains");
+    train_with(
+        &config(),
+        &dir,
+        opts(false),
+        |_| StepControl::Continue,
+        |_| {},
+    )
+    .expect("trains");
     let longer = lanechange::eval::train::resume_config(&dir, None, None, Some(STEPS + 600))
         .expect("a larger total");
     let outcome = train_with(&longer, &dir, opts(true), |_| StepControl::Continue, |_| {})
@@ -249,7 +275,14 @@ fn a_larger_step_total_continues_to_it() {
     assert!(outcome.resumed_at.is_some_and(|s| s < STEPS));
     let extended = outputs(&dir);
     let direct = fresh_dir("extend-direct");
-    train_with(&longer, &direct, opts(false), |_| StepControl::Continue, |_| {}).expect("trains");
+    train_with(
+        &longer,
+        &direct,
+        opts(false),
+        |_| StepControl::Continue,
+        |_| {},
+    )
+    .expect("trains");
     assert_eq!(extended, outputs(&direct));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&direct).ok();
@@ -273,6 +306,9 @@ fn an_unwritable_output_folder_fails_before_training() {
     .err()
     .expect("a folder under a file cannot be made");
     assert_eq!(steps, 0, "no step before the error: {err}");
-    assert!(matches!(err, lanechange::eval::EvalError::Io { .. }), "{err}");
+    assert!(
+        matches!(err, lanechange::eval::EvalError::Io { .. }),
+        "{err}"
+    );
     std::fs::remove_file(&file).ok();
 }

@@ -18,6 +18,7 @@
 
 mod plot;
 mod published;
+mod resume;
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -73,6 +74,13 @@ struct Args {
     /// Seeds trained at once.
     #[arg(long, default_value_t = 2)]
     threads: usize,
+    /// Continue the run in --out: finished seeds are read back, unfinished ones go on from
+    /// their newest training state (`<out>/resume/seed<k>/`).
+    #[arg(long)]
+    resume: bool,
+    /// A training state per seed at the first episode end after every this many steps.
+    #[arg(long, default_value_t = 10_000)]
+    state_every: u64,
     /// Replay a reference recording through the port instead of training.
     #[arg(long)]
     replay: Option<PathBuf>,
@@ -112,7 +120,7 @@ impl Default for BenchConfig {
 /// One point of a learning curve: the greedy evaluation, and what training looked like just
 /// before it (the last update's statistics, the mean return of the training episodes since the
 /// previous point).
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 struct CurvePoint {
     step: u64,
     mean_return: f64,
@@ -133,7 +141,7 @@ struct CurvePoint {
 }
 
 /// A greedy evaluation.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 struct Evaluation {
     episodes: usize,
     mean_return: f64,
@@ -148,7 +156,7 @@ struct Evaluation {
 }
 
 /// One training seed's outcome.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct SeedResult {
     seed: u64,
     test: Evaluation,
@@ -158,7 +166,8 @@ struct SeedResult {
     curve: Vec<CurvePoint>,
     updates: u64,
     episodes: u64,
-    #[serde(skip)]
+    /// Kept apart in `timings.json` (results.json stays the same across machines).
+    #[serde(skip_serializing, default)]
     wall_s: f64,
 }
 
@@ -206,17 +215,32 @@ fn eval_seed(k: usize) -> u64 {
 /// A benchmark environment with what evaluation needs beyond `pasac::Environment`.
 trait BenchEnv: Environment<Error = lanechange::hybrid_envs::EnvError> + Send {
     fn last_success(&self) -> bool;
+    /// The environment's random stream, for a training state.
+    fn stream(&mut self) -> rand_chacha::ChaCha12Rng;
+    fn set_stream(&mut self, rng: rand_chacha::ChaCha12Rng);
 }
 
 impl BenchEnv for PlatformEnv {
     fn last_success(&self) -> bool {
         false
     }
+    fn stream(&mut self) -> rand_chacha::ChaCha12Rng {
+        PlatformEnv::stream(self)
+    }
+    fn set_stream(&mut self, rng: rand_chacha::ChaCha12Rng) {
+        PlatformEnv::set_stream(self, rng);
+    }
 }
 
 impl BenchEnv for HardMoveEnv {
     fn last_success(&self) -> bool {
         HardMoveEnv::last_success(self)
+    }
+    fn stream(&mut self) -> rand_chacha::ChaCha12Rng {
+        HardMoveEnv::stream(self)
+    }
+    fn set_stream(&mut self, rng: rand_chacha::ChaCha12Rng) {
+        HardMoveEnv::set_stream(self, rng);
     }
 }
 
@@ -308,10 +332,30 @@ fn argmax_is_tied(weights: &[f32]) -> bool {
     weights.iter().filter(|&&w| w == max).count() > 1
 }
 
-fn train_seed(bench: Bench, n: usize, cfg: &BenchConfig, seed: u64) -> Result<SeedResult, String> {
+/// Where a seed keeps its training states, and whether it goes on from them.
+#[derive(Debug, Clone, Copy)]
+struct SeedRun<'a> {
+    out: &'a Path,
+    state_every: u64,
+    resume: bool,
+}
+
+fn train_seed(
+    bench: Bench,
+    n: usize,
+    cfg: &BenchConfig,
+    seed: u64,
+    run: SeedRun<'_>,
+) -> Result<SeedResult, String> {
+    if run.resume
+        && let Some(done) = resume::finished(run.out, seed)?
+    {
+        eprintln!("seed {seed}: finished before, read back");
+        return Ok(done);
+    }
     // The evaluation environment has its own stream: evaluating never moves the training one.
     let eval_seed = seed ^ 0x5eed;
-    match bench {
+    let result = match bench {
         Bench::Platform => train_on(
             platform_env(seed, cfg),
             platform_env(eval_seed, cfg),
@@ -319,107 +363,142 @@ fn train_seed(bench: Bench, n: usize, cfg: &BenchConfig, seed: u64) -> Result<Se
             n,
             cfg,
             seed,
+            run,
         ),
         Bench::HardMove => {
             let env = |s| HardMoveEnv::new(n, s).map_err(|e| e.to_string());
-            train_on(env(seed)?, env(eval_seed)?, bench, n, cfg, seed)
+            train_on(env(seed)?, env(eval_seed)?, bench, n, cfg, seed, run)
         }
-    }
+    }?;
+    resume::record_finished(run.out, &result)?;
+    Ok(result)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn train_on<E: BenchEnv>(
-    mut env: E,
+    env: E,
     mut eval_env: E,
     bench: Bench,
     n: usize,
     cfg: &BenchConfig,
     seed: u64,
+    run: SeedRun<'_>,
 ) -> Result<SeedResult, String> {
     let start = Instant::now();
     #[allow(deprecated)]
     let device = Device::ndarray();
-    let mut agent = Agent::new(
-        cfg.pasac.clone(),
-        env.obs_dim(),
-        space(bench, n)?,
-        device,
-        seed,
-    )
-    .map_err(|e| e.to_string())?;
+    let states = pasac::state::StateDir::new(resume::seed_dir(run.out, seed));
+    let loaded = if run.resume {
+        states
+            .load_latest(device.clone())
+            .map_err(|e| e.to_string())?
+    } else {
+        states.clear().map_err(|e| e.to_string())?;
+        None
+    };
+    let mut env = resume::Snapshotting {
+        inner: env,
+        before_reset: Default::default(),
+    };
+    let (mut agent, mut st, step0) = match loaded {
+        Some(l) => {
+            for (p, e) in &l.skipped {
+                eprintln!(
+                    "seed {seed}: passed over a damaged training state {}: {e}",
+                    p.display()
+                );
+            }
+            let st: resume::SeedState = serde_json::from_slice(&l.state.extra)
+                .map_err(|e| format!("{}: {e}", l.path.display()))?;
+            env.inner.set_stream(st.train_stream.clone());
+            eval_env.set_stream(st.eval_stream.clone());
+            eprintln!("seed {seed}: resumed at step {}", l.step);
+            (l.state.agent, st, l.step)
+        }
+        None => {
+            let agent = Agent::new(
+                cfg.pasac.clone(),
+                env.obs_dim(),
+                space(bench, n)?,
+                device,
+                seed,
+            )
+            .map_err(|e| e.to_string())?;
+            let st = resume::SeedState {
+                episodes: 0,
+                curve: Vec::new(),
+                return_sum: 0.0,
+                returns: 0,
+                last_update: None,
+                train_stream: env.inner.stream(),
+                eval_stream: eval_env.stream(),
+                wall_s: 0.0,
+            };
+            (agent, st, 0)
+        }
+    };
+    let resumed = step0 > 0;
+    if step0 > cfg.steps {
+        return Err(format!(
+            "seed {seed}: the training state is at step {step0}, past the run's {} steps",
+            cfg.steps
+        ));
+    }
     let averaged = cfg.pasac.actor_average_tau.is_some();
-    let mut curve = Vec::new();
-    let mut episodes = 0u64;
-    let mut last_update = None;
-    let (mut return_sum, mut returns) = (0.0f64, 0u64);
+    let mut boundary = false;
+    let mut state_due =
+        (run.state_every > 0).then(|| (step0 / run.state_every + 1) * run.state_every);
+    let before_reset = env.before_reset.clone();
     let outcome = pasac::train(
         &mut agent,
         &mut env,
-        cfg.steps,
-        |k| (k == 0).then_some(seed),
+        cfg.steps - step0,
+        // Only a fresh run's first episode is seeded; later ones (and a resumed run's first,
+        // from the restored stream) continue the environment's own stream.
+        |k| (k == 0 && !resumed).then_some(seed),
         |agent, event| -> ControlFlow<String> {
             match event {
-                TrainEvent::Update(stats) => last_update = Some(*stats),
-                TrainEvent::EpisodeEnd {
-                    episode,
-                    episode_return,
-                    ..
-                } => {
-                    episodes = episode;
-                    return_sum += f64::from(episode_return);
-                    returns += 1;
+                TrainEvent::Update(stats) => st.last_update = Some(*stats),
+                TrainEvent::EpisodeEnd { episode_return, .. } => {
+                    st.episodes += 1;
+                    st.return_sum += f64::from(episode_return);
+                    st.returns += 1;
+                    boundary = true;
                 }
-                TrainEvent::StepEnd { step }
-                    if cfg.eval_every > 0 && step % cfg.eval_every == 0 =>
-                {
-                    let online = match averaged
-                        .then(|| evaluate(agent, &mut eval_env, cfg.eval_episodes, true))
-                        .transpose()
-                    {
-                        Ok(e) => e.map(|e| e.success_rate),
-                        Err(e) => return ControlFlow::Break(e),
-                    };
-                    match evaluate(agent, &mut eval_env, cfg.eval_episodes, false) {
-                        Ok(e) => curve.push(CurvePoint {
+                TrainEvent::StepEnd { step } => {
+                    let step = step0 + step;
+                    if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
+                        if let Err(e) = curve_point(
+                            agent,
+                            &mut eval_env,
+                            bench,
+                            cfg,
+                            seed,
                             step,
-                            mean_return: e.mean_return,
-                            success_rate: e.success_rate,
-                            tied_argmax_fraction: e.tied_argmax_fraction,
-                            greedy_q: e.greedy_q,
-                            greedy_q_bias: e.greedy_q_bias,
-                            online_success_rate: online,
-                            train_episode_return: (returns > 0)
-                                .then(|| return_sum / returns as f64),
-                            last_update,
-                        }),
-                        Err(e) => return ControlFlow::Break(e),
+                            averaged,
+                            &mut st,
+                        ) {
+                            return ControlFlow::Break(e);
+                        }
                     }
-                    (return_sum, returns) = (0.0, 0);
-                    if bench == Bench::HardMove {
-                        let (alpha, entropy) =
-                            last_update.map_or((f32::NAN, f32::NAN), |u| (u.alpha, u.entropy));
-                        let (success, tied, q, bias) = curve.last().map_or((0.0, 0.0, 0.0, 0.0), |c| {
-                            (
-                                c.success_rate,
-                                c.tied_argmax_fraction,
-                                c.greedy_q,
-                                c.greedy_q_bias,
-                            )
-                        });
-                        let online = curve
-                            .last()
-                            .and_then(|c| c.online_success_rate)
-                            .map_or(String::new(), |o| format!(", online actor {o:.2}"));
-                        eprintln!(
-                            "seed {seed} step {step}: success {success:.2} (alpha {alpha:.4}, entropy {entropy:.1}, tied argmax {tied:.2}, greedy Q {q:.2}, bias {bias:+.2}{online})"
-                        );
-                    } else {
-                        eprintln!(
-                            "seed {seed} step {step}: return {:.3}",
-                            curve.last().map_or(0.0, |c| c.mean_return)
-                        );
+                    let at_boundary = std::mem::take(&mut boundary);
+                    if at_boundary && state_due.is_some_and(|d| step >= d) && step < cfg.steps {
+                        if let Some(rng) = before_reset.borrow().clone() {
+                            st.train_stream = rng;
+                        }
+                        st.eval_stream = eval_env.stream();
+                        let mut saved = st.clone();
+                        saved.wall_s += start.elapsed().as_secs_f64();
+                        let bytes = match serde_json::to_vec(&saved) {
+                            Ok(b) => b,
+                            Err(e) => return ControlFlow::Break(e.to_string()),
+                        };
+                        if let Err(e) = states.write(step, agent, &bytes) {
+                            return ControlFlow::Break(e.to_string());
+                        }
+                        state_due = Some((step / run.state_every + 1) * run.state_every);
                     }
                 }
-                _ => {}
             }
             ControlFlow::Continue(())
         },
@@ -436,11 +515,55 @@ fn train_on<E: BenchEnv>(
         seed,
         test,
         test_online,
-        curve,
+        curve: st.curve,
         updates: agent.updates(),
-        episodes,
-        wall_s: start.elapsed().as_secs_f64(),
+        episodes: st.episodes,
+        wall_s: st.wall_s + start.elapsed().as_secs_f64(),
     })
+}
+
+/// One point of the learning curve at `step`, printed as it is made.
+#[allow(clippy::too_many_arguments)]
+fn curve_point(
+    agent: &mut Agent,
+    eval_env: &mut dyn BenchEnv,
+    bench: Bench,
+    cfg: &BenchConfig,
+    seed: u64,
+    step: u64,
+    averaged: bool,
+    st: &mut resume::SeedState,
+) -> Result<(), String> {
+    let online = averaged
+        .then(|| evaluate(agent, eval_env, cfg.eval_episodes, true))
+        .transpose()?
+        .map(|e| e.success_rate);
+    let e = evaluate(agent, eval_env, cfg.eval_episodes, false)?;
+    st.curve.push(CurvePoint {
+        step,
+        mean_return: e.mean_return,
+        success_rate: e.success_rate,
+        tied_argmax_fraction: e.tied_argmax_fraction,
+        greedy_q: e.greedy_q,
+        greedy_q_bias: e.greedy_q_bias,
+        online_success_rate: online,
+        train_episode_return: (st.returns > 0).then(|| st.return_sum / st.returns as f64),
+        last_update: st.last_update,
+    });
+    (st.return_sum, st.returns) = (0.0, 0);
+    if bench == Bench::HardMove {
+        let (alpha, entropy) = st
+            .last_update
+            .map_or((f32::NAN, f32::NAN), |u| (u.alpha, u.entropy));
+        let online = online.map_or(String::new(), |o| format!(", online actor {o:.2}"));
+        eprintln!(
+            "seed {seed} step {step}: success {:.2} (alpha {alpha:.4}, entropy {entropy:.1}, tied argmax {:.2}, greedy Q {:.2}, bias {:+.2}{online})",
+            e.success_rate, e.tied_argmax_fraction, e.greedy_q, e.greedy_q_bias
+        );
+    } else {
+        eprintln!("seed {seed} step {step}: return {:.3}", e.mean_return);
+    }
+    Ok(())
 }
 
 /// The committed config a run uses without `--config`: each benchmark setting's best measured
@@ -562,7 +685,12 @@ fn run(args: &Args) -> Result<bool, String> {
         std::thread::scope(|scope| {
             for (&seed, slot) in chunk.0.iter().zip(chunk.1.iter_mut()) {
                 let cfg = &cfg;
-                scope.spawn(move || *slot = Some(train_seed(bench, n, cfg, seed)));
+                let run = SeedRun {
+                    out: &out,
+                    state_every: args.state_every,
+                    resume: args.resume,
+                };
+                scope.spawn(move || *slot = Some(train_seed(bench, n, cfg, seed, run)));
             }
         });
     }
@@ -703,5 +831,44 @@ mod tests {
             default_config_path(Bench::Platform, 8),
             "configs/hybrid/platform.toml"
         );
+    }
+
+    /// A seed killed after a training state goes on from it to the uninterrupted result: the
+    /// kill is played by removing what the run wrote after its older state (the newer state and
+    /// the result), which is all a resume reads.
+    #[test]
+    fn a_killed_seed_resumes_to_the_uninterrupted_result() {
+        let mut cfg = BenchConfig {
+            steps: 3000,
+            eval_every: 1000,
+            eval_episodes: 5,
+            test_episodes: 10,
+            ..BenchConfig::default()
+        };
+        cfg.pasac.hidden = vec![16];
+        cfg.pasac.batch_size = 32;
+        cfg.pasac.learning_starts = 200;
+        let base = std::env::temp_dir().join(format!("hybrid-bench-resume-{}", std::process::id()));
+        let (a, b) = (base.join("a"), base.join("b"));
+        let run = |out: &Path, resume: bool| {
+            let run = SeedRun {
+                out,
+                state_every: 500,
+                resume,
+            };
+            train_seed(Bench::HardMove, 4, &cfg, 3, run).unwrap()
+        };
+        let reference = serde_json::to_string(&run(&a, false)).unwrap();
+        run(&b, false);
+        let dir = resume::seed_dir(&b, 3);
+        let states = pasac::state::StateDir::new(&dir).list().unwrap();
+        assert_eq!(states.len(), 2);
+        std::fs::remove_file(&states[0].1).unwrap();
+        std::fs::remove_file(dir.join("result.json")).unwrap();
+        let resumed = serde_json::to_string(&run(&b, true)).unwrap();
+        assert_eq!(resumed, reference);
+        // A finished seed is read back, not trained again.
+        assert_eq!(serde_json::to_string(&run(&b, true)).unwrap(), reference);
+        std::fs::remove_dir_all(&base).ok();
     }
 }

@@ -13,8 +13,8 @@
 
 use std::f64::consts::PI;
 
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 
 use crate::error::{EnvError, Result};
 
@@ -109,7 +109,7 @@ pub struct HardMove {
     target: [f64; 2],
     steps: usize,
     running: bool,
-    rng: StdRng,
+    rng: ChaCha12Rng,
 }
 
 impl HardMove {
@@ -133,7 +133,7 @@ impl HardMove {
             target: [0.0; 2],
             steps: 0,
             running: false,
-            rng: StdRng::seed_from_u64(seed),
+            rng: ChaCha12Rng::seed_from_u64(seed),
         })
     }
 
@@ -156,12 +156,22 @@ impl HardMove {
     /// x, target y, as the original draws them); `Some(seed)` reseeds the draws first.
     pub fn reset(&mut self, seed: Option<u64>) -> [f64; OBS_DIM] {
         if let Some(s) = seed {
-            self.rng = StdRng::seed_from_u64(s);
+            self.rng = ChaCha12Rng::seed_from_u64(s);
         }
         let mut u = || -1.0 + 2.0 * self.rng.random::<f64>();
         let agent = [u(), u()];
         let target = [u(), u()];
         self.reset_to(agent, target)
+    }
+
+    /// The stream the resets draw from, as it stands (for a training state).
+    pub fn stream(&self) -> &ChaCha12Rng {
+        &self.rng
+    }
+
+    /// Puts back a stream taken with [`stream`](Self::stream).
+    pub fn set_stream(&mut self, rng: ChaCha12Rng) {
+        self.rng = rng;
     }
 
     /// Starts an episode with the agent at rest at `agent` and the target at `target`.

@@ -2,7 +2,7 @@
 //! draw by draw (so that a port reproduces the original's steps whatever the original's RNG).
 
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::{EnvError, Result};
@@ -16,18 +16,30 @@ pub trait NormalSource {
     fn normal(&mut self, mean: f64, std: f64) -> Result<f64>;
 }
 
-/// Draws from a seeded [`StdRng`] (the default source).
+/// Draws from a seeded ChaCha12 generator (rand's `ChaCha12Rng`) (the default source).
 #[derive(Debug, Clone)]
 pub struct SeededNormal {
-    rng: StdRng,
+    rng: ChaCha12Rng,
 }
 
 impl SeededNormal {
     /// A source seeded with `seed`.
     pub fn new(seed: u64) -> Self {
         Self {
-            rng: StdRng::seed_from_u64(seed),
+            rng: ChaCha12Rng::seed_from_u64(seed),
         }
+    }
+}
+
+impl SeededNormal {
+    /// The stream the draws come from, as it stands (for a training state).
+    pub fn stream(&self) -> &ChaCha12Rng {
+        &self.rng
+    }
+
+    /// Puts back a stream taken with [`stream`](Self::stream).
+    pub fn set_stream(&mut self, rng: ChaCha12Rng) {
+        self.rng = rng;
     }
 }
 

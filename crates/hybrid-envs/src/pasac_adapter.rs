@@ -82,6 +82,18 @@ impl PlatformEnv {
     }
 }
 
+impl PlatformEnv {
+    /// The stream of the dynamics' normal draws, as it stands (for a training state).
+    pub fn stream(&mut self) -> rand_chacha::ChaCha12Rng {
+        self.env.noise_mut().stream().clone()
+    }
+
+    /// Puts back a stream taken with [`stream`](Self::stream).
+    pub fn set_stream(&mut self, rng: rand_chacha::ChaCha12Rng) {
+        self.env.noise_mut().set_stream(rng);
+    }
+}
+
 impl Environment for PlatformEnv {
     type Error = EnvError;
 
@@ -127,6 +139,16 @@ impl HardMoveEnv {
             space: hard_move_space(n)?,
             last: None,
         })
+    }
+
+    /// The stream the resets draw from, as it stands (for a training state).
+    pub fn stream(&mut self) -> rand_chacha::ChaCha12Rng {
+        self.env.stream().clone()
+    }
+
+    /// Puts back a stream taken with [`stream`](Self::stream).
+    pub fn set_stream(&mut self, rng: rand_chacha::ChaCha12Rng) {
+        self.env.set_stream(rng);
     }
 
     /// Whether the last step reached the target.

@@ -402,7 +402,10 @@ mod tests {
             let (sa, sb) = (a.update().unwrap().unwrap(), b.update().unwrap().unwrap());
             assert_eq!(sa.q_loss.to_bits(), sb.q_loss.to_bits());
         }
-        assert_eq!(a.to_checkpoint_bytes().unwrap(), b.to_checkpoint_bytes().unwrap());
+        assert_eq!(
+            a.to_checkpoint_bytes().unwrap(),
+            b.to_checkpoint_bytes().unwrap()
+        );
     }
 
     #[test]
