@@ -147,6 +147,7 @@ fn child_until(dir: &Path, at: u64) -> Child {
             return child;
         }
     }
+    let _ = child.wait();
     panic!("the child finished before step {at}");
 }
 
@@ -237,22 +238,18 @@ fn a_state_from_another_seed_or_config_is_rejected() {
     let mut other = config();
     other.seed = 8;
     let err = train_with(&other, &dir, opts(true), |_| StepControl::Continue, |_| {})
-        .err()
-        .expect("another seed is refused");
+        .expect_err("another seed is refused");
     assert!(err.to_string().contains("seed: 7 vs 8"), "{err}");
     let mut other = config();
     other.pasac.gamma = 0.9;
     let err = train_with(&other, &dir, opts(true), |_| StepControl::Continue, |_| {})
-        .err()
-        .expect("another config is refused");
+        .expect_err("another config is refused");
     assert!(err.to_string().contains("pasac.gamma"), "{err}");
     let err = lanechange::eval::train::resume_config(&dir, Some(9), None, None)
-        .err()
-        .expect("--seed 9 differs");
+        .expect_err("--seed 9 differs");
     assert!(err.to_string().contains("--seed 9"), "{err}");
     let err = lanechange::eval::train::resume_config(&dir, None, None, Some(10))
-        .err()
-        .expect("fewer steps");
+        .expect_err("fewer steps");
     assert!(err.to_string().contains("--steps 10"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -303,8 +300,7 @@ fn an_unwritable_output_folder_fails_before_training() {
         },
         |_| {},
     )
-    .err()
-    .expect("a folder under a file cannot be made");
+    .expect_err("a folder under a file cannot be made");
     assert_eq!(steps, 0, "no step before the error: {err}");
     assert!(
         matches!(err, lanechange::eval::EvalError::Io { .. }),
