@@ -467,8 +467,9 @@ fn train_on<E: BenchEnv>(
                 }
                 TrainEvent::StepEnd { step } => {
                     let step = step0 + step;
-                    if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
-                        if let Err(e) = curve_point(
+                    if cfg.eval_every > 0
+                        && step % cfg.eval_every == 0
+                        && let Err(e) = curve_point(
                             agent,
                             &mut eval_env,
                             bench,
@@ -477,9 +478,9 @@ fn train_on<E: BenchEnv>(
                             step,
                             averaged,
                             &mut st,
-                        ) {
-                            return ControlFlow::Break(e);
-                        }
+                        )
+                    {
+                        return ControlFlow::Break(e);
                     }
                     let at_boundary = std::mem::take(&mut boundary);
                     if at_boundary && state_due.is_some_and(|d| step >= d) && step < cfg.steps {
