@@ -42,9 +42,9 @@ struct Args {
     #[arg(long)]
     config: Option<PathBuf>,
     /// A training state at the first episode end after every this many steps (0: only on
-    /// SIGINT / SIGTERM).
-    #[arg(long, default_value_t = 10_000)]
-    state_every: u64,
+    /// SIGINT / SIGTERM). Default 10000, or with --resume the run's own interval.
+    #[arg(long)]
+    state_every: Option<u64>,
     /// Continue the run in DIR (and write into it) from its newest intact training state.
     #[arg(long, value_name = "DIR")]
     resume: Option<PathBuf>,
@@ -142,7 +142,7 @@ fn run(args: &Args) -> Result<u8, String> {
         return Ok(signal.map_or(1, |s| s.exit_code()));
     }
     eprintln!(
-        "trained {} steps ({} episodes) in {:.0} s: {}",
+        "trained to step {} ({} episodes) in {:.0} s: {}",
         cfg.steps,
         outcome.episodes,
         start.elapsed().as_secs_f64(),

@@ -32,7 +32,7 @@ fn config() -> TrainConfig {
 
 fn opts(resume: bool) -> StateOptions {
     StateOptions {
-        every: STATE_EVERY,
+        every: Some(STATE_EVERY),
         resume,
     }
 }

@@ -7,7 +7,8 @@ mod run;
 
 pub use resume::{config_differences, resume_config};
 pub use run::{
-    Progress, StateOptions, StepControl, TrainOutcome, TrainRun, train, train_until, train_with,
+    DEFAULT_STATE_EVERY, Progress, StateOptions, StepControl, TrainOutcome, TrainRun, train,
+    train_until, train_with,
 };
 
 use std::cell::Cell;

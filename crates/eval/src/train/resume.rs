@@ -19,6 +19,13 @@ pub(crate) struct RunState {
     pub episodes: u64,
     /// `train_log.csv` as it stood (header and rows).
     pub log: String,
+    /// The run's interval of training states (kept by a resume that names none).
+    #[serde(default = "default_state_every")]
+    pub state_every: u64,
+}
+
+fn default_state_every() -> u64 {
+    super::run::DEFAULT_STATE_EVERY
 }
 
 impl RunState {
@@ -211,10 +218,10 @@ pub(crate) fn preflight(
     let max_episode = (cfg.env.scenario.time_limit / cfg.env.sim.dt)
         .ceil()
         .max(1.0) as u64;
-    let horizon = if opts.every == 0 {
-        cfg.steps
-    } else {
-        opts.every
+    let horizon = match opts.every {
+        Some(0) => cfg.steps,
+        Some(n) => n,
+        None => super::run::DEFAULT_STATE_EVERY,
     };
     let transitions = (agent.replay().len() as u64 + horizon + max_episode)
         .min(agent.config().buffer_size as u64) as usize;

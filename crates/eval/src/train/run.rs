@@ -58,26 +58,23 @@ pub enum StepControl {
     Suspend,
 }
 
-/// How a run keeps training states ([`pasac::state`]) in its output folder.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a run keeps training states ([`pasac::state`]) in its output folder. The default: the
+/// default interval, no resume.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct StateOptions {
     /// A state at the first episode boundary at or after every multiple of this many steps
-    /// (0: none, except on [`StepControl::Suspend`]). Default 10,000: about 10 s of training
-    /// between states under Table 2, and a state costs milliseconds (`benches/train_state.rs`).
-    pub every: u64,
+    /// (0: none, except on [`StepControl::Suspend`]). `None` (the default): the interval the
+    /// resumed run was started with, and [`DEFAULT_STATE_EVERY`] for a fresh run.
+    pub every: Option<u64>,
     /// Continue from the newest intact state in the output folder; with none there, start at
     /// step 0. The folder's `train_config.json` must be the run's config (its `steps` may grow).
     pub resume: bool,
 }
 
-impl Default for StateOptions {
-    fn default() -> Self {
-        Self {
-            every: 10_000,
-            resume: false,
-        }
-    }
-}
+/// The interval of training states when none is given: 10,000 steps, about 13 s of training
+/// under Table 2, against 4.4 ms to write a state (`benches/train_state.rs`).
+pub const DEFAULT_STATE_EVERY: u64 = 10_000;
+
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     move |source| EvalError::Io {
@@ -212,6 +209,8 @@ pub fn train_until(
 /// What a run starts from: a fresh agent at step 0, or a training state.
 struct Start {
     agent: Agent,
+    /// The interval of training states.
+    every: u64,
     step: u64,
     episodes: u64,
     log: Vec<u8>,
@@ -238,6 +237,7 @@ fn start(cfg: &TrainConfig, opts: StateOptions, states: &StateDir) -> Result<Sta
         )?;
         return Ok(Start {
             agent,
+            every: opts.every.unwrap_or(DEFAULT_STATE_EVERY),
             step: 0,
             episodes: 0,
             log: Vec::new(),
@@ -265,6 +265,7 @@ fn start(cfg: &TrainConfig, opts: StateOptions, states: &StateDir) -> Result<Sta
     }
     Ok(Start {
         agent: loaded.state.agent,
+        every: opts.every.unwrap_or(run.state_every),
         step,
         episodes: run.episodes,
         log: run.log.into_bytes(),
@@ -295,7 +296,6 @@ pub fn train_with(
 pub struct TrainRun {
     cfg: TrainConfig,
     out: PathBuf,
-    opts: StateOptions,
     states: StateDir,
     start: Start,
 }
@@ -322,7 +322,6 @@ impl TrainRun {
         Ok(Self {
             cfg: cfg.clone(),
             out: out.to_path_buf(),
-            opts,
             states,
             start,
         })
@@ -351,13 +350,13 @@ impl TrainRun {
         let Self {
             cfg,
             out,
-            opts,
             states,
             start,
         } = self;
         let (cfg, out) = (&cfg, out.as_path());
         let Start {
             mut agent,
+            every,
             step: step0,
             episodes: episodes0,
             log,
@@ -376,7 +375,7 @@ impl TrainRun {
         let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);
         let mut episodes = episodes0;
         let mut last_step = step0;
-        let next_due = |step: u64| (opts.every > 0).then(|| (step / opts.every + 1) * opts.every);
+        let next_due = |step: u64| (every > 0).then(|| (step / every + 1) * every);
         let mut state_due = next_due(step0);
         let mut boundary = false;
         let mut suspend = false;
@@ -445,6 +444,7 @@ impl TrainRun {
                         if at_boundary && (due || suspend) && step < cfg.steps {
                             let run = RunState {
                                 config: cfg.clone(),
+                                state_every: every,
                                 episodes,
                                 log: String::from_utf8_lossy(log.text()).into_owned(),
                             };

@@ -8,12 +8,16 @@
 //! cargo run --release --example compare -- --config configs/eval/capped-gaps.toml --safety-checks off --checkpoint checkpoints/no-safety-checks/seed1/final.pasac
 //! ```
 //!
-//! Writes into `--out` (default `results/`): `table3.csv`, `table4.csv`, `results.json` (schema in
+//! Writes into `--out` (default `results/`, `results/sumo/` with `--backend sumo`; a folder
+//! whose `results.json` holds a run with other settings is refused unless `--overwrite`; every
+//! file is staged and renamed into place at the end, `results.json` last): `table3.csv`, `table4.csv`, `results.json` (schema in
 //! `lanechange_eval::report`), `fig3_training.png`, `fig4_speed.png`, `fig5_accel_jerk.png`,
 //! `fig6_gap_lateral.png`, `timings.json` (this run's decision times, kept out of
 //! `results.json` so that a rerun leaves it unchanged), and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
 //! first checkpoint, MPC is TLACC) and `training_curves.csv` (Fig. 3). PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
 //! `cargo run --release --example train`); `--train` trains them first.
+
+mod output;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -52,9 +56,13 @@ struct Args {
     /// checkpoints/seed*/final.pasac, `pasac-tuned` from checkpoints/tuned/seed*/final.pasac).
     #[arg(long, value_delimiter = ',')]
     checkpoint: Vec<String>,
-    /// Output directory.
-    #[arg(long, default_value = "results")]
-    out: PathBuf,
+    /// Output directory (default `results/` for the embedded backend, `results/sumo/` for SUMO).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write over a `results.json` in `--out` whose settings differ from this run's (refused
+    /// otherwise, before any work).
+    #[arg(long)]
+    overwrite: bool,
     /// TOML file with `EnvConfig` fields (road, traffic, reward, scenario, `[mpc]`, ...).
     #[arg(long)]
     config: Option<PathBuf>,
@@ -196,7 +204,32 @@ fn run(args: &Args) -> Result<(), String> {
         .iter()
         .flat_map(|r| r.checkpoints.iter().cloned())
         .collect();
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let out = args.out.clone().unwrap_or_else(|| match args.backend {
+        BackendKind::Embedded => PathBuf::from("results"),
+        BackendKind::Sumo => PathBuf::from("results/sumo"),
+    });
+    if !args.overwrite {
+        let first_seed = densities
+            .first()
+            .map(|d| episode_seed(args.seed, d.get(), 0));
+        let ours = output::identity(&serde_json::json!({
+            "episodes": args.episodes,
+            "densities": densities,
+            "controllers": names,
+            "traffic_backend": args.backend.name(),
+            "safety_checks": base.safety,
+            "env": base,
+            "eval_seeds": [{"seeds": [first_seed]}],
+            "checkpoints": checkpoints
+                .iter()
+                .map(|c| serde_json::json!({"path": c.display().to_string()}))
+                .collect::<Vec<_>>(),
+        }));
+        output::refuse_other_run(&out, &ours)?;
+    }
+    // Every file goes to the staging folder and into `out` at the end, results.json last.
+    let staging = output::Staging::new(&out)?;
+    let stage = staging.dir();
     let jobs = densities.len() * rows.iter().map(|(_, c)| c.len()).sum::<usize>();
     let bar = ProgressBar::new(jobs as u64);
     bar.set_style(
@@ -261,7 +294,7 @@ fn run(args: &Args) -> Result<(), String> {
             report::render_table3(&summaries, report::TABLE3_DENSITY, &opts)
         );
         report::write_table3_csv(
-            &args.out.join("table3.csv"),
+            &stage.join("table3.csv"),
             &summaries,
             report::TABLE3_DENSITY,
             &opts,
@@ -279,7 +312,7 @@ fn run(args: &Args) -> Result<(), String> {
             args.episodes,
             report::render_table4(&summaries, &t4, &opts)
         );
-        report::write_table4_csv(&args.out.join("table4.csv"), &summaries, &t4, &opts)
+        report::write_table4_csv(&stage.join("table4.csv"), &summaries, &t4, &opts)
             .map_err(|e| e.to_string())?;
     }
     let mut aggregates = Vec::new();
@@ -364,9 +397,8 @@ fn run(args: &Args) -> Result<(), String> {
     // Timings differ from run to run: they go to `timings.json` (not committed), so that
     // rerunning a committed command leaves `results.json` as it was.
     let timings = results.take_timings();
-    report::write_results_json(&args.out.join("results.json"), &results)
-        .map_err(|e| e.to_string())?;
-    let timings_path = args.out.join("timings.json");
+    report::write_results_json(&stage.join("results.json"), &results).map_err(|e| e.to_string())?;
+    let timings_path = stage.join("timings.json");
     let json = serde_json::to_string_pretty(&timings).map_err(|e| e.to_string())?;
     std::fs::write(&timings_path, json).map_err(|e| format!("{}: {e}", timings_path.display()))?;
     // The figures follow one PASAC row: the tuned one when it is evaluated, else the first.
@@ -374,10 +406,11 @@ fn run(args: &Args) -> Result<(), String> {
         .iter()
         .find(|r| r.id.name() == "pasac-tuned")
         .or(pasac_rows.first());
-    figures(args, &base, shown, &summaries)?;
+    figures(args, stage, &base, shown, &summaries)?;
+    staging.commit()?;
     eprintln!(
         "wrote tables, results.json and figures to {}",
-        args.out.display()
+        out.display()
     );
     Ok(())
 }
@@ -385,6 +418,7 @@ fn run(args: &Args) -> Result<(), String> {
 /// Figs. 3-6: the training curves and the typical scenario (seed of the first 0.11 episode).
 fn figures(
     args: &Args,
+    out: &Path,
     base: &EnvConfig,
     shown: Option<&PasacRow>,
     summaries: &[Summary],
@@ -415,7 +449,6 @@ fn figures(
                 .map(|steps| NamedTrace { name: n, steps })
         })
         .collect();
-    let out = &args.out;
     write_typical_csv(&out.join("typical_scenario.csv"), &traces)?;
     plots::plot_speed(&out.join("fig4_speed.png"), &named).map_err(|e| e.to_string())?;
     plots::plot_accel_jerk(&out.join("fig5_accel_jerk.png"), &named).map_err(|e| e.to_string())?;
