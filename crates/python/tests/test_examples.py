@@ -56,3 +56,24 @@ def test_ray_sweep_two_tiny_trials(root, tmp_path):
     assert all(r["eval_reward"] < 0 for r in trials)
     best = rows[-1]["best"]
     assert best["eval_reward"] == max(r["eval_reward"] for r in trials)
+
+
+def test_ray_sweep_trial_whose_worker_is_killed_resumes_to_the_undisturbed_result(root, tmp_path):
+    need("ray")
+    common = ["--steps", "600", "--actor-lr", "3e-4", "--eval-episodes", "2",
+              "--report-every", "100", "--state-every", "100", "--hidden", "16", "16",
+              "--learning-starts", "100", "--num-cpus", "2", "--time-limit", "10",
+              "--eval-seed", "777"]
+    killed = run(root, "examples/python/ray_sweep.py", *common, "--seeds", "1", "2",
+                 "--kill-seed", "1", "--kill-at", "300", "--storage", str(tmp_path / "k"),
+                 timeout=600)
+    undisturbed = run(root, "examples/python/ray_sweep.py", *common, "--seeds", "1",
+                      "--storage", str(tmp_path / "u"), timeout=600)
+    by_seed = {r["seed"]: r for r in killed if "best" not in r}
+    assert sorted(by_seed) == [1, 2], killed
+    assert by_seed[1]["resumed_at"] is not None, "seed 1's worker was killed and restored"
+    assert by_seed[2]["resumed_at"] is None
+    [clean] = [r for r in undisturbed if "best" not in r]
+    assert clean["resumed_at"] is None
+    assert by_seed[1]["eval_reward"] == clean["eval_reward"]
+

@@ -23,6 +23,8 @@ def train(
     out_dir: str,
     callback: Optional[Callable[[dict[str, Any]], Optional[bool]]] = None,
     every: int = 1000,
+    resume: bool = False,
+    state_every: Optional[int] = None,
 ) -> dict[str, Any]: ...
 
 class EnvCore:
