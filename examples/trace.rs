@@ -9,6 +9,15 @@
 //! Columns: time, lane, position, speed, acceleration, jerk, the observation's gaps and speeds
 //! (eq. 11), the safe-speed cap, whether it changed the command, the action, the reward and its
 //! terms (lane change, speed, gaps, jerk, collision; they sum to the reward).
+//!
+//! `--video FILE.gif` also writes the episode as a top-down clip (`lanechange_eval::render`), one
+//! frame every `--stride` steps (1-5); `--also CONTROLLER[:CHECKPOINT]` runs a second controller
+//! on the same traffic seed and stacks it below the first:
+//!
+//! ```text
+//! cargo run --release --example trace -- --controller pasac --checkpoint checkpoints/tuned/seed201/final.pasac \
+//!     --seed 3123621641968 --config configs/eval/typical-start.toml --video overtake.gif --also tlacc > trace.csv
+//! ```
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,6 +26,8 @@ use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers;
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
+use lanechange::eval::render::Layout;
+use lanechange::eval::video;
 
 #[derive(Parser)]
 #[command(about = "Print one episode step by step as CSV")]
@@ -36,6 +47,58 @@ struct Args {
     /// PASAC checkpoint.
     #[arg(long)]
     checkpoint: Option<PathBuf>,
+    /// Also write the episode as a GIF clip here.
+    #[arg(long)]
+    video: Option<PathBuf>,
+    /// One clip frame every this many steps (1-5).
+    #[arg(long, default_value_t = 1)]
+    stride: usize,
+    /// A second controller on the same traffic seed, stacked below in the clip:
+    /// CONTROLLER or pasac:CHECKPOINT.
+    #[arg(long, requires = "video")]
+    also: Option<String>,
+}
+
+/// `--also`: a controller, and a checkpoint after a colon.
+fn parse_also(text: &str) -> Result<(ControllerKind, Option<PathBuf>), String> {
+    let (kind, ckpt) = match text.split_once(':') {
+        Some((k, c)) => (k, Some(PathBuf::from(c))),
+        None => (text, None),
+    };
+    let kind: ControllerKind = kind.parse().map_err(|e| format!("--also {text}: {e}"))?;
+    Ok((kind, ckpt))
+}
+
+/// Writes `--video`: the episode of the first controller, and of `--also` below it.
+fn write_video(args: &Args, cfg: &EnvConfig, path: &std::path::Path) -> Result<usize, String> {
+    let mut panels = vec![(args.controller, args.checkpoint.clone())];
+    if let Some(a) = &args.also {
+        panels.push(parse_also(a)?);
+    }
+    let mut runs = Vec::new();
+    for (kind, ckpt) in &panels {
+        let mut env = LaneChangeEnv::new(*cfg, args.seed).map_err(|e| e.to_string())?;
+        let mut ctrl =
+            controllers::build(*kind, cfg, ckpt.as_deref()).map_err(|e| e.to_string())?;
+        let scenes = video::record(&mut env, ctrl.as_mut(), args.seed, args.stride, None)
+            .map_err(|e| e.to_string())?;
+        let label = kind.to_string();
+        runs.push(
+            scenes
+                .into_iter()
+                .map(|s| s.with_label(label.clone()))
+                .collect(),
+        );
+    }
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    video::write_clip(
+        std::io::BufWriter::new(file),
+        &Layout::default(),
+        cfg,
+        args.stride,
+        &runs,
+    )
+    .map_err(|e| e.to_string())
 }
 
 fn run(args: &Args) -> Result<(), String> {
@@ -47,6 +110,10 @@ fn run(args: &Args) -> Result<(), String> {
         None => EnvConfig::default(),
     };
     cfg.sim.flow.rate = args.density;
+    if let Some(path) = &args.video {
+        let frames = write_video(args, &cfg, path)?;
+        eprintln!("wrote {} ({frames} frames)", path.display());
+    }
     let mut env = LaneChangeEnv::new(cfg, args.seed).map_err(|e| e.to_string())?;
     let mut ctrl = controllers::build(args.controller, &cfg, args.checkpoint.as_deref())
         .map_err(|e| e.to_string())?;

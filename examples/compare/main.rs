@@ -13,7 +13,8 @@
 //! file is staged and renamed into place at the end, `results.json` last): `table3.csv`, `table4.csv`, `results.json` (schema in
 //! `lanechange_eval::report`), `fig3_training.png`, `fig4_speed.png`, `fig5_accel_jerk.png`,
 //! `fig6_gap_lateral.png`, `timings.json` (this run's decision times, kept out of
-//! `results.json` so that a rerun leaves it unchanged), and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
+//! `results.json` so that a rerun leaves it unchanged), the figures' episode as a clip, `typical_scenario.gif` (PASAC above, TLACC below, a frame every
+//! 0.2 s), and the figures' data: `typical_scenario.csv` (Figs. 4-6; PASAC is the
 //! first checkpoint, MPC is TLACC) and `training_curves.csv` (Fig. 3). PASAC checkpoints default to `checkpoints/seed*/final.pasac` (made by
 //! `cargo run --release --example train`); `--train` trains them first.
 
@@ -29,12 +30,14 @@ use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary, paired_differences};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
 use lanechange::eval::record::{EpisodeResult, TrainLogRow};
+use lanechange::eval::render::Layout;
 use lanechange::eval::report::{
     self, CheckpointRecord, DensitySeeds, ResultsFile, Settings, TableOptions,
 };
 use lanechange::eval::rows::{PasacRow, default_rows, parse_rows};
 use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
+use lanechange::eval::video;
 use lanechange::eval::{ControllerId, ControllerKind, Density};
 use lanechange::traffic_sim::{SafetyChecks, StartProtocol};
 
@@ -436,6 +439,7 @@ fn figures(
     if let (Some(row), Some(c)) = (shown, checkpoints.first()) {
         which.insert(0, (row.id, Some(c.as_path())));
     }
+    let which_again = which.clone();
     for (id, ckpt) in which {
         let mut ctrl = controllers::build(id.kind(), &env_cfg, ckpt).map_err(|e| e.to_string())?;
         let r = run_episode(&mut env, ctrl.as_mut(), seed, true).map_err(|e| e.to_string())?;
@@ -450,6 +454,12 @@ fn figures(
         })
         .collect();
     write_typical_csv(&out.join("typical_scenario.csv"), &traces)?;
+    typical_clip(
+        &out.join("typical_scenario.gif"),
+        &env_cfg,
+        seed,
+        &which_again,
+    )?;
     plots::plot_speed(&out.join("fig4_speed.png"), &named).map_err(|e| e.to_string())?;
     plots::plot_accel_jerk(&out.join("fig5_accel_jerk.png"), &named).map_err(|e| e.to_string())?;
     plots::plot_gap_and_lateral(
@@ -482,6 +492,43 @@ fn figures(
         plots::plot_training_curve(&out.join("fig3_training.png"), &runs, mpc, 20)
             .map_err(|e| e.to_string())?;
     }
+    Ok(())
+}
+
+/// Frames of `typical_scenario.gif`: one every this many steps (0.2 s).
+const CLIP_STRIDE: usize = 2;
+
+/// `typical_scenario.gif`: the figures' episode as a top-down clip, the PASAC row above, TLACC
+/// below.
+fn typical_clip(
+    path: &Path,
+    env_cfg: &EnvConfig,
+    seed: u64,
+    which: &[(ControllerId, Option<&Path>)],
+) -> Result<(), String> {
+    let mut runs = Vec::new();
+    for (id, ckpt) in which {
+        let mut env = LaneChangeEnv::new(*env_cfg, seed).map_err(|e| e.to_string())?;
+        let mut ctrl = controllers::build(id.kind(), env_cfg, *ckpt).map_err(|e| e.to_string())?;
+        let scenes = video::record(&mut env, ctrl.as_mut(), seed, CLIP_STRIDE, None)
+            .map_err(|e| e.to_string())?;
+        let label = id.label();
+        runs.push(
+            scenes
+                .into_iter()
+                .map(|s| s.with_label(label.clone()))
+                .collect(),
+        );
+    }
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    video::write_clip(
+        std::io::BufWriter::new(file),
+        &Layout::default(),
+        env_cfg,
+        CLIP_STRIDE,
+        &runs,
+    )
+    .map_err(|e| e.to_string())?;
     Ok(())
 }
 

@@ -679,6 +679,12 @@ impl LaneChangeEnv {
         &self.episode
     }
 
+    /// The underlying episode, mutably: queries of a remote backend need it (the renderer's
+    /// list of every vehicle, [`crate::render::Scene::capture`]).
+    pub fn episode_mut(&mut self) -> &mut EgoEpisode<Box<dyn Backend + Send>> {
+        &mut self.episode
+    }
+
     fn observe(&self) -> Result<Observation> {
         let ego = self.episode.ego()?;
         let n = self.episode.neighbours()?;

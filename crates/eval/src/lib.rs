@@ -34,11 +34,13 @@ pub mod metrics;
 pub mod plots;
 pub mod probe;
 pub mod record;
+pub mod render;
 pub mod report;
 pub mod reward;
 pub mod rows;
 pub mod runner;
 pub mod train;
+pub mod video;
 
 pub use error::{EvalError, Result};
 pub use keys::{ControllerId, ControllerKind, Density};

@@ -7,7 +7,7 @@
 //! right (0), and gaps are bumper to bumper with no minGap subtracted.
 
 use crate::config::SimConfig;
-use crate::error::Result;
+use crate::error::{Result, SimError};
 use crate::sensing::Neighbours;
 use crate::sim::{Collision, Simulation, VehicleId, VehicleSpec, VehicleState};
 
@@ -85,11 +85,23 @@ pub trait Backend {
 
     /// Collisions of externally controlled vehicles found in the last step.
     fn collisions(&self) -> &[Collision];
+
+    /// Every vehicle on the road, lane by lane (for a renderer). A backend that cannot list
+    /// them says so with [`SimError::Unsupported`].
+    fn all_vehicles(&mut self) -> Result<Vec<VehicleState>> {
+        Err(SimError::Unsupported {
+            backend: self.name(),
+            what: "listing every vehicle",
+        })
+    }
 }
 
 impl Backend for Simulation {
     fn name(&self) -> &'static str {
         "embedded"
+    }
+    fn all_vehicles(&mut self) -> Result<Vec<VehicleState>> {
+        Ok(Simulation::vehicles(self).collect())
     }
     fn config(&self) -> &SimConfig {
         Simulation::config(self)
@@ -184,5 +196,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn collisions(&self) -> &[Collision] {
         (**self).collisions()
+    }
+    fn all_vehicles(&mut self) -> Result<Vec<VehicleState>> {
+        (**self).all_vehicles()
     }
 }

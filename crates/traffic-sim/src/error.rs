@@ -43,6 +43,14 @@ pub enum SimError {
     /// A step was asked of an episode that has already ended.
     #[error("the episode has ended ({0}); reset it first")]
     EpisodeOver(&'static str),
+    /// The backend cannot do what was asked (for example, list every vehicle for a renderer).
+    #[error("the {backend} backend does not support {what}")]
+    Unsupported {
+        /// The backend's name.
+        backend: &'static str,
+        /// What was asked.
+        what: &'static str,
+    },
     /// A malformed platoon trajectory file or row.
     #[error("platoon input: {0}")]
     PlatoonInput(String),

@@ -375,6 +375,14 @@ impl<B: Backend> EgoEpisode<B> {
         self.ego
     }
 
+    /// Every vehicle on the road ([`Backend::all_vehicles`]).
+    ///
+    /// # Errors
+    /// [`SimError::Unsupported`] from a backend that cannot list them.
+    pub fn all_vehicles(&mut self) -> Result<Vec<VehicleState>> {
+        self.sim.all_vehicles()
+    }
+
     /// The ego's state after the last step.
     pub fn ego(&self) -> Result<VehicleState> {
         Ok(self.ego_state)

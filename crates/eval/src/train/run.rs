@@ -75,7 +75,6 @@ pub struct StateOptions {
 /// under Table 2, against 4.4 ms to write a state (`benches/train_state.rs`).
 pub const DEFAULT_STATE_EVERY: u64 = 10_000;
 
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     move |source| EvalError::Io {
         path: path.display().to_string(),
