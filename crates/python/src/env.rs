@@ -3,7 +3,7 @@
 //! in Rust, so a step costs one call.
 
 use lanechange_eval::env::{Action, EnvConfig, Observation};
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -12,12 +12,15 @@ use pyo3::types::{PyDict, PySequence, PyTuple};
 use crate::config::EnvSettings;
 use crate::core::{ActionMode, Exclusive, InfoRow, ObsMode, SeededEnv, raw_obs, state_vector};
 use crate::errors::{to_py, value_error};
+use lanechange_eval::render::{Layout, Scene, render};
 
 /// One lane-change environment (the Rust side of `lanechange.LaneChangeEnv`).
 #[pyclass(module = "lanechange._lanechange", name = "EnvCore")]
 pub struct EnvCore {
     inner: Exclusive<SeededEnv>,
     settings: EnvSettings,
+    /// The action of the last step, for the frame's lane-change decision and readout.
+    last_action: Option<Action>,
 }
 
 /// The observation array of `obs` under `mode`.
@@ -210,6 +213,7 @@ impl EnvCore {
         Ok(Self {
             inner: Exclusive::new(inner),
             settings,
+            last_action: None,
         })
     }
 
@@ -222,6 +226,7 @@ impl EnvCore {
         seed: Option<u64>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
         let obs = self.inner.get().reset(seed).map_err(to_py)?;
+        self.last_action = None;
         let info = info_dict(py, &InfoRow::of_reset(self.inner.get().episode_seed), &obs)?;
         Ok((
             obs_array(py, self.settings.obs_mode, &self.settings.cfg, &obs),
@@ -240,6 +245,7 @@ impl EnvCore {
         }
         let action = decode_action(action, self.settings.mode, &self.settings.cfg)?;
         let step = self.inner.get().step(action).map_err(to_py)?;
+        self.last_action = Some(action);
         let info = info_dict(
             py,
             &InfoRow::of_step(&step, self.inner.get().episode_seed),
@@ -280,8 +286,21 @@ impl EnvCore {
         self.inner.get().episode_seed
     }
 
+    /// The top-down frame of the road around the ego (`lanechange_eval::render`, the default
+    /// layout) as a `height x width x 3` uint8 array, with the last step's action in its readout.
+    fn frame<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let action = self.last_action;
+        let env = &mut self.inner.get().env;
+        let scene = Scene::capture(env, action).map_err(to_py)?;
+        let frame = render(&scene, &Layout::default());
+        let (h, w) = (frame.height as usize, frame.width as usize);
+        Ok(PyArray1::from_vec(py, frame.rgb())
+            .reshape([h, w, 3])?
+            .into_any())
+    }
+
     /// The ego and the vehicles it senses as rows `(position relative to the ego in m, lane,
-    /// length in m, is_ego)`, for rendering.
+    /// length in m, is_ego)`, for a custom drawing.
     fn scene(&mut self) -> PyResult<Vec<(f64, usize, f64, bool)>> {
         let ep = self.inner.get().env.episode();
         let ego = ep.ego().map_err(|e| to_py(e.into()))?;

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import gymnasium as gym
@@ -135,11 +136,37 @@ def test_a_bad_field_is_a_value_error_naming_it(config, names):
     assert names in str(e.value)
 
 
-def test_render_rgb_array_shows_the_ego():
+def test_render_rgb_array_is_the_full_frame_with_the_ego_in_its_lane():
     env = lanechange.LaneChangeEnv(render_mode="rgb_array")
-    env.reset(seed=3)
+    _, info = env.reset(seed=3)
     img = env.render()
-    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
-    red = (img[..., 0] == 220) & (img[..., 1] == 40)
-    assert red.sum() > 0
+    # 12 px readout, 6 px verge, two 3.2 m lanes at 5 px/m, 6 px verge; 128 m at 5 px/m.
+    assert img.dtype == np.uint8 and img.shape == (56, 640, 3)
+    blue = (img[..., 0] == 40) & (img[..., 1] == 150) & (img[..., 2] == 255)
+    rows = sorted(set(np.nonzero(blue)[0]))
+    # Lane 0 (the right lane) is drawn at the bottom: rows 38-46; lane 1: rows 22-30.
+    lane = env.unwrapped._core.scene()[0][1]
+    assert rows == (list(range(38, 47)) if lane == 0 else list(range(22, 31)))
+    # The ego's 5 m at 5 px/m, its front 40 m from the left edge: columns 175-199.
+    assert sorted(set(np.nonzero(blue)[1])) == list(range(175, 200))
+    env.step(env.action_space.sample())
+    assert env.render().shape == (56, 640, 3)
     assert lanechange.LaneChangeEnv().render() is None
+
+
+def test_record_video_writes_a_file(tmp_path):
+    # moviepy is in the [test] extra; .ci/run (LANECHANGE_REQUIRE_EXAMPLES=1) must not skip.
+    if os.environ.get("LANECHANGE_REQUIRE_EXAMPLES") != "1":
+        pytest.importorskip("moviepy")
+    from gymnasium.wrappers import RecordVideo
+
+    env = RecordVideo(lanechange.LaneChangeEnv(render_mode="rgb_array"), str(tmp_path),
+                      episode_trigger=lambda k: True, disable_logger=True)
+    env.reset(seed=3)
+    for _ in range(30):
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        if term or trunc:
+            break
+    env.close()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert videos and videos[0].stat().st_size > 0

@@ -109,25 +109,13 @@ class LaneChangeEnv(gym.Env):
         return self._core.step(action)
 
     def render(self) -> np.ndarray | None:
-        """A top view of the ego (red) and the vehicles it senses, 100 m either side."""
+        """The top-down frame of the road around the ego (``height x width x 3`` uint8): lanes
+        and markings, every vehicle to scale (the ego blue, its leader orange, the slow leader
+        placed at the start red, others grey), the last action's lane-change request and a
+        readout of time, speed and acceleration; the frames of Rust's ``trace --video``."""
         if self.render_mode != "rgb_array":
             return None
-        cfg = self.config
-        lanes = int(cfg["sim"]["road"]["lanes"])
-        lane_px, px_per_m, half = 24, 3, 100
-        img = np.full((lanes * lane_px, 2 * half * px_per_m, 3), 90, dtype=np.uint8)
-        for lane in range(1, lanes):
-            img[lane * lane_px, ::8] = 255
-        for pos, lane, length, is_ego in self._core.scene():
-            x1 = int((pos + half) * px_per_m)
-            x0 = int((pos - length + half) * px_per_m)
-            x0, x1 = max(x0, 0), min(x1, img.shape[1])
-            if x1 <= x0:
-                continue
-            row = (lanes - 1 - lane) * lane_px
-            color = (220, 40, 40) if is_ego else (200, 200, 200)
-            img[row + 6 : row + lane_px - 6, x0:x1] = color
-        return img
+        return self._core.frame()
 
     def __reduce__(self) -> tuple[Any, ...]:
         # The episode in progress is not shipped: an unpickled env starts with `reset`.
