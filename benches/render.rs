@@ -20,11 +20,17 @@ fn bench(c: &mut Criterion) {
     let mut env = LaneChangeEnv::new(cfg, seed).expect("env");
     let mut ctrl = build(ControllerKind::Tlacc, &cfg, None).expect("tlacc");
     let scenes = record(&mut env, ctrl.as_mut(), seed, 1, Some(700)).expect("scenes");
-    assert_eq!(scenes.len(), 700, "the typical episode lasts 700 steps or more");
+    assert_eq!(
+        scenes.len(),
+        700,
+        "the typical episode lasts 700 steps or more"
+    );
     let layout = Layout::default();
     let mut group = c.benchmark_group("render");
     group.sample_size(10);
-    group.bench_function("frame", |b| b.iter(|| black_box(render(&scenes[350], &layout))));
+    group.bench_function("frame", |b| {
+        b.iter(|| black_box(render(&scenes[350], &layout)))
+    });
     group.bench_function("episode_700_steps_gif", |b| {
         b.iter(|| {
             let mut bytes = Vec::with_capacity(1 << 20);

@@ -585,18 +585,32 @@ fn read_config(
     actuators: usize,
     path: Option<&Path>,
 ) -> Result<(BenchConfig, Option<PathBuf>), String> {
-    let default = PathBuf::from(default_config_path(bench, actuators));
-    let path = path
-        .map(Path::to_path_buf)
-        .or(default.exists().then_some(default));
-    match path {
-        Some(p) => {
-            let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let cfg = toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-            Ok((cfg, Some(p)))
-        }
-        None => Ok((BenchConfig::default(), None)),
+    let p = match path {
+        Some(p) => p.to_path_buf(),
+        None => default_config_file(bench, actuators)?,
+    };
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let cfg = toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+    Ok((cfg, Some(p)))
+}
+
+/// The default config's file: relative to the working directory when run from the repository
+/// root (as results.json records it), else in the package the example was built from. A run
+/// from elsewhere never falls back to other settings without a word.
+fn default_config_file(bench: Bench, actuators: usize) -> Result<PathBuf, String> {
+    let relative = PathBuf::from(default_config_path(bench, actuators));
+    if relative.exists() {
+        return Ok(relative);
     }
+    let in_package = Path::new(env!("CARGO_MANIFEST_DIR")).join(&relative);
+    if in_package.exists() {
+        return Ok(in_package);
+    }
+    Err(format!(
+        "the default config {} is neither under the working directory nor at {}; give --config FILE",
+        relative.display(),
+        in_package.display()
+    ))
 }
 
 fn run_replay(path: &Path) -> Result<bool, String> {
