@@ -10,11 +10,12 @@
 //!   ([`SeedSpread`]), the unit of replication of a learned controller.
 //! * [`paired_differences`]: reward differences against a baseline on the same traffic seeds.
 //! * [`DecisionTimeStats`]: median and p99 of the per-decision wall time.
-//! * [`t_quantile`], [`t_cdf`]: the Student t distribution used for the intervals.
+//! * [`t_quantile`], [`t_cdf`]: the Student t distribution used for the intervals (statrs).
 
 use std::cmp::Ordering;
 
 use serde::{Deserialize, Serialize};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 use crate::keys::{ControllerId, Density};
 use crate::record::EpisodeResult;
@@ -49,207 +50,43 @@ pub const Z_975: f64 = 1.959_963_984_540_054;
 // Student t distribution
 // ---------------------------------------------------------------------------------------------
 
-/// `ln Γ(x)` for `x > 0` (Lanczos approximation, g = 7, 9 terms; relative error ~1e-15).
-fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const COEF: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    if x < 0.5 {
-        // Reflection: Γ(x) Γ(1-x) = π / sin(πx).
-        let pi = std::f64::consts::PI;
-        return (pi / (pi * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = COEF[0];
-    let t = x + G + 0.5;
-    for (i, c) in COEF.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// Continued fraction of the regularised incomplete beta function (modified Lentz).
-fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
-    const MAX_ITER: usize = 20_000;
-    const EPS: f64 = 1e-15;
-    const TINY: f64 = 1e-300;
-    let qab = a + b;
-    let qap = a + 1.0;
-    let qam = a - 1.0;
-    let mut c = 1.0;
-    let mut d = 1.0 - qab * x / qap;
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
-    let mut h = d;
-    for m in 1..=MAX_ITER {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        h *= d * c;
-        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let del = d * c;
-        h *= del;
-        if (del - 1.0).abs() < EPS {
-            break;
-        }
-    }
-    h
-}
-
-/// Regularised incomplete beta function `I_x(a, b)` for `a, b > 0`, `0 <= x <= 1`.
-fn inc_beta(a: f64, b: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    let front = ln_front.exp();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_cf(a, b, x) / a
-    } else {
-        1.0 - front * beta_cf(b, a, 1.0 - x) / b
-    }
+/// Student's t distribution with `dof` degrees of freedom, or `None` for a `dof` it does not take.
+fn students_t(dof: f64) -> Option<StudentsT> {
+    (dof.is_finite() && dof > 0.0)
+        .then(|| StudentsT::new(0.0, 1.0, dof).ok())
+        .flatten()
 }
 
 /// Cumulative distribution function of Student's t distribution with `dof` degrees of freedom
-/// (`dof > 0`, need not be an integer), `P(T <= t)`.
-///
-/// Computed from the regularised incomplete beta function; NaN if `dof <= 0` or either
-/// argument is NaN.
+/// (`dof > 0`, need not be an integer), `P(T <= t)` (statrs' regularised incomplete beta); NaN
+/// if `dof <= 0` or either argument is NaN.
 pub fn t_cdf(t: f64, dof: f64) -> f64 {
-    if dof.is_nan() || t.is_nan() || dof <= 0.0 {
+    if t.is_nan() {
         return f64::NAN;
     }
-    if t.is_infinite() {
-        return if t > 0.0 { 1.0 } else { 0.0 };
-    }
-    let x = dof / (dof + t * t);
-    let tail = 0.5 * inc_beta(0.5 * dof, 0.5, x);
-    if t >= 0.0 { 1.0 - tail } else { tail }
-}
-
-/// The standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9).
-fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
-    ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
-    ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
-    ];
-    const P_LOW: f64 = 0.024_25;
-    if p < P_LOW {
-        let q = (-2.0 * p.ln()).sqrt();
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    } else if p <= 1.0 - P_LOW {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    } else {
-        -normal_quantile(1.0 - p)
-    }
+    students_t(dof).map_or(f64::NAN, |d| d.cdf(t))
 }
 
 /// Quantile (inverse CDF) of Student's t distribution: the `t` with `P(T <= t) = p`, for
-/// `0 < p < 1` and `dof > 0`.
-///
-/// Found by bisection on [`t_cdf`] to ~1e-12 relative (far better than the 1e-3 the tables
-/// need) for `dof <= 1e6`; above that the Cornish-Fisher expansion around the normal quantile
-/// is used (its error there is below 1e-9). Returns NaN for `p` outside `(0, 1)` or
-/// `dof <= 0`. `t_quantile(0.975, n - 1)` is the multiplier of a two-sided 95% interval.
+/// `0 < p < 1` and `dof > 0` (statrs' inverse of the regularised incomplete beta). Above
+/// `dof = 1e6`, where that inverse stops converging in reasonable time, the Cornish-Fisher
+/// expansion around statrs' normal quantile (its error there is below 1e-9). Returns NaN for
+/// `p` outside `(0, 1)` or `dof <= 0`. `t_quantile(0.975, n - 1)` is the multiplier of a
+/// two-sided 95% interval.
 pub fn t_quantile(p: f64, dof: f64) -> f64 {
-    if p.is_nan() || dof.is_nan() || p <= 0.0 || p >= 1.0 || dof <= 0.0 {
+    if p.is_nan() || p <= 0.0 || p >= 1.0 || dof.is_nan() || dof <= 0.0 {
         return f64::NAN;
     }
     if p == 0.5 {
         return 0.0;
     }
-    if p < 0.5 {
-        return -t_quantile(1.0 - p, dof);
-    }
     if dof > 1e6 {
-        let z = normal_quantile(p);
+        let z = Normal::standard().inverse_cdf(p);
         let z3 = z * z * z;
         let z5 = z3 * z * z;
         return z + (z3 + z) / (4.0 * dof) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * dof * dof);
     }
-    // Bracket: t_cdf is increasing; grow the upper end until it passes p.
-    let mut lo = 0.0_f64;
-    let mut hi = 2.0_f64;
-    while t_cdf(hi, dof) < p {
-        lo = hi;
-        hi *= 2.0;
-        if hi > 1e300 {
-            return f64::INFINITY;
-        }
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if t_cdf(mid, dof) < p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-13 * hi {
-            break;
-        }
-    }
-    0.5 * (lo + hi)
+    students_t(dof).map_or(f64::NAN, |d| d.inverse_cdf(p))
 }
 
 // ---------------------------------------------------------------------------------------------
