@@ -4,7 +4,9 @@
 //! [`env::LaneChangeEnv`] (state eq. 11, hybrid action eq. 12, reward eqs. 13-16 over the
 //! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
-//! [`train`]ing, the [`probe`] of a controller on the empty road, and the metrics, tables and
+//! [`train`]ing (with training states, so that a killed run resumes bit for bit:
+//! [`train::TrainRun`]), the [`probe`] of a controller on the empty road, a top-down
+//! [`render`]er with GIF clips ([`video`]), and the metrics, tables and
 //! figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
 //! [`ControllerKind`] under a name, so that several PASAC rows, [`rows`], sit side by side) and
 //! [`Density`]; every episode's reward is kept by term ([`reward::TermSums`]). By default the
