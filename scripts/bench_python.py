@@ -10,7 +10,9 @@ Measures, on this machine:
      the timed loop, autoresets included: env steps per second on 1 and 2 threads (the median of
      3 runs, with their range);
   3. TlaccPolicy and PasacPolicy batched over 64 states: microseconds per state;
-  4. highway-env's `highway-fast-v0`, when it is installed, for comparison.
+  4. highway-env's `highway-fast-v0`, when it is installed, for comparison;
+  5. one PlatformEnv and one HardMoveEnv (n = 4 and 10) through Python: the median single-step
+     time with a fixed valid action (resets excluded).
 """
 
 from __future__ import annotations
@@ -32,6 +34,26 @@ def single_env(steps: int) -> dict:
     env = lanechange.LaneChangeEnv()
     env.reset(seed=0)
     action = (0, np.array([0.3]))
+    step = env.step
+    times = []
+    clock = time.perf_counter_ns
+    while len(times) < steps:
+        t0 = clock()
+        _, _, term, trunc, _ = step(action)
+        times.append(clock() - t0)
+        if term or trunc:
+            env.reset()
+    times.sort()
+    return {
+        "steps": steps,
+        "median_us": statistics.median(times) / 1e3,
+        "p90_us": times[int(0.9 * len(times))] / 1e3,
+    }
+
+
+def hybrid_env(make, action, steps: int) -> dict:
+    env = make()
+    env.reset(seed=0)
     step = env.step
     times = []
     clock = time.perf_counter_ns
@@ -134,6 +156,11 @@ def main() -> None:
         ],
         "policies": policies(64, 5 if q else 200),
         "highway_fast_v0": highway(20 if q else 300),
+        "platform": hybrid_env(lambda: lanechange.PlatformEnv(), (0, 5.0), 2_000 if q else 100_000),
+        "hard_move_n4": hybrid_env(lambda: lanechange.HardMoveEnv(4), (5, 0.5),
+                                   2_000 if q else 100_000),
+        "hard_move_n10": hybrid_env(lambda: lanechange.HardMoveEnv(10), (5, 0.5),
+                                    2_000 if q else 100_000),
     }
     print(json.dumps(res, indent=2))
     if args.json:

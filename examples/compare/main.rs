@@ -168,7 +168,22 @@ fn run(args: &Args) -> Result<(), String> {
         }
     }
     let mut pasac_rows = if args.checkpoint.is_empty() {
-        default_rows(Path::new("")).map_err(|e| e.to_string())?
+        let here = default_rows(Path::new("")).map_err(|e| e.to_string())?;
+        if here.is_empty() {
+            // Run from another directory: the committed checkpoints of the package it was
+            // built from, said aloud.
+            let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+            let there = default_rows(root).map_err(|e| e.to_string())?;
+            if !there.is_empty() {
+                eprintln!(
+                    "note: no checkpoints/ here; using those under {}",
+                    root.display()
+                );
+            }
+            there
+        } else {
+            here
+        }
     } else {
         parse_rows(&args.checkpoint).map_err(|e| format!("--checkpoint: {e}"))?
     };

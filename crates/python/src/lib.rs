@@ -1,6 +1,7 @@
 //! The Rust extension behind the `lanechange` Python package: the lane-change environment
 //! ([`env::EnvCore`], [`vector::VecCore`]), the controllers ([`policy`]) and PASAC training
-//! ([`train`]). The Gymnasium classes are Python (`python/lanechange/`), since a Rust class
+//! ([`train`]), and the hybrid-action benchmarks Platform and Hard Move ([`hybrid`]). The
+//! Gymnasium classes are Python (`python/lanechange/`), since a Rust class
 //! cannot subclass `gymnasium.Env`; they hold these cores.
 //!
 //! Built by maturin (`pip install ./crates/python`), tested by pytest (`crates/python/tests`).
@@ -9,6 +10,7 @@ pub mod config;
 pub mod core;
 pub mod env;
 pub mod errors;
+pub mod hybrid;
 pub mod policy;
 pub mod train;
 pub mod vector;
@@ -34,6 +36,8 @@ fn _lanechange(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::VecCore>()?;
     m.add_class::<policy::TlaccCore>()?;
     m.add_class::<policy::PasacCore>()?;
+    m.add_class::<hybrid::PlatformCore>()?;
+    m.add_class::<hybrid::HardMoveCore>()?;
     m.add_function(wrap_pyfunction!(config::env_config_json, m)?)?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
     m.add_function(wrap_pyfunction!(episode_seed, m)?)?;

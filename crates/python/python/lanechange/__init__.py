@@ -25,6 +25,7 @@ from ._lanechange import (
     training_episode_seed,
 )
 from .env import LaneChangeEnv
+from .hybrid import HardMoveEnv, PlatformEnv
 from .policies import PasacPolicy, TlaccPolicy
 from .training import train
 from .vector import LaneChangeVectorEnv
@@ -38,6 +39,9 @@ STATE_FIELDS = (
 )
 
 ENV_ID = "lanechange/LaneChange-v0"
+#: Platform and Hard Move (``n_actuators`` as an argument), the Rust ports.
+PLATFORM_ID = "lanechange/Platform-v0"
+HARD_MOVE_ID = "lanechange/HardMove-v0"
 
 
 def _register_envs() -> None:
@@ -48,16 +52,24 @@ def _register_envs() -> None:
         entry_point="lanechange.env:LaneChangeEnv",
         vector_entry_point="lanechange.vector:LaneChangeVectorEnv",
     )
+    # The ports truncate episodes themselves (Platform after 200 actions by default, Hard Move
+    # after 30 steps), so no TimeLimit wrapper is added.
+    _gym.register(id=PLATFORM_ID, entry_point="lanechange.hybrid:PlatformEnv")
+    _gym.register(id=HARD_MOVE_ID, entry_point="lanechange.hybrid:HardMoveEnv")
 
 
 _register_envs()
 
 __all__ = [
     "ENV_ID",
+    "HARD_MOVE_ID",
+    "HardMoveEnv",
     "LaneChangeEnv",
     "LaneChangeVectorEnv",
     "OBS_DIM",
+    "PLATFORM_ID",
     "PasacPolicy",
+    "PlatformEnv",
     "STATE_DIM",
     "STATE_FIELDS",
     "SimulationError",
