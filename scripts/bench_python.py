@@ -31,27 +31,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def single_env(steps: int) -> dict:
-    env = lanechange.LaneChangeEnv()
-    env.reset(seed=0)
-    action = (0, np.array([0.3]))
-    step = env.step
-    times = []
-    clock = time.perf_counter_ns
-    while len(times) < steps:
-        t0 = clock()
-        _, _, term, trunc, _ = step(action)
-        times.append(clock() - t0)
-        if term or trunc:
-            env.reset()
-    times.sort()
-    return {
-        "steps": steps,
-        "median_us": statistics.median(times) / 1e3,
-        "p90_us": times[int(0.9 * len(times))] / 1e3,
-    }
+    return hybrid_env(lanechange.LaneChangeEnv, (0, np.array([0.3])), steps)
 
 
 def hybrid_env(make, action, steps: int) -> dict:
+    """Median single-step time of `make()` under a fixed valid action, resets excluded."""
     env = make()
     env.reset(seed=0)
     step = env.step
