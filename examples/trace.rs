@@ -26,7 +26,6 @@ use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers;
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
-use lanechange::eval::render::Layout;
 use lanechange::eval::video;
 
 #[derive(Parser)]
@@ -75,30 +74,16 @@ fn write_video(args: &Args, cfg: &EnvConfig, path: &std::path::Path) -> Result<u
     if let Some(a) = &args.also {
         panels.push(parse_also(a)?);
     }
-    let mut runs = Vec::new();
-    for (kind, ckpt) in &panels {
-        let mut env = LaneChangeEnv::new(*cfg, args.seed).map_err(|e| e.to_string())?;
-        let mut ctrl =
-            controllers::build(*kind, cfg, ckpt.as_deref()).map_err(|e| e.to_string())?;
-        let scenes = video::record(&mut env, ctrl.as_mut(), args.seed, args.stride, None)
-            .map_err(|e| e.to_string())?;
-        let label = kind.to_string();
-        runs.push(
-            scenes
-                .into_iter()
-                .map(|s| s.with_label(label.clone()))
-                .collect(),
-        );
-    }
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    video::write_clip(
-        std::io::BufWriter::new(file),
-        &Layout::default(),
-        cfg,
-        args.stride,
-        &runs,
-    )
-    .map_err(|e| e.to_string())
+    let mut built = panels
+        .iter()
+        .map(|(kind, ckpt)| {
+            let ctrl =
+                controllers::build(*kind, cfg, ckpt.as_deref()).map_err(|e| e.to_string())?;
+            Ok((kind.to_string(), ctrl))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    video::write_episode_clip(path, cfg, args.seed, args.stride, &mut built)
+        .map_err(|e| e.to_string())
 }
 
 fn run(args: &Args) -> Result<(), String> {

@@ -30,7 +30,6 @@ use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary, paired_differences};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
 use lanechange::eval::record::{EpisodeResult, TrainLogRow};
-use lanechange::eval::render::Layout;
 use lanechange::eval::report::{
     self, CheckpointRecord, DensitySeeds, ResultsFile, Settings, TableOptions,
 };
@@ -521,29 +520,15 @@ fn typical_clip(
     seed: u64,
     which: &[(ControllerId, Option<&Path>)],
 ) -> Result<(), String> {
-    let mut runs = Vec::new();
-    for (id, ckpt) in which {
-        let mut env = LaneChangeEnv::new(*env_cfg, seed).map_err(|e| e.to_string())?;
-        let mut ctrl = controllers::build(id.kind(), env_cfg, *ckpt).map_err(|e| e.to_string())?;
-        let scenes = video::record(&mut env, ctrl.as_mut(), seed, CLIP_STRIDE, None)
-            .map_err(|e| e.to_string())?;
-        let label = id.label();
-        runs.push(
-            scenes
-                .into_iter()
-                .map(|s| s.with_label(label.clone()))
-                .collect(),
-        );
-    }
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    video::write_clip(
-        std::io::BufWriter::new(file),
-        &Layout::default(),
-        env_cfg,
-        CLIP_STRIDE,
-        &runs,
-    )
-    .map_err(|e| e.to_string())?;
+    let mut panels = which
+        .iter()
+        .map(|(id, ckpt)| {
+            let ctrl = controllers::build(id.kind(), env_cfg, *ckpt).map_err(|e| e.to_string())?;
+            Ok((id.label(), ctrl))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    video::write_episode_clip(path, env_cfg, seed, CLIP_STRIDE, &mut panels)
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 

@@ -24,6 +24,7 @@
 
 use std::borrow::Cow;
 use std::io::Write;
+use std::path::Path;
 
 use crate::controllers::Controller;
 use crate::env::{EnvConfig, LaneChangeEnv};
@@ -195,4 +196,42 @@ pub fn write_clip<W: Write>(
         .flush()
         .map_err(|e| invalid("gif", e.to_string()))?;
     Ok(frames)
+}
+
+/// Runs each `(label, controller)` of `panels` on the traffic of `seed` under `env` and writes
+/// the episodes, stacked in that order, as a GIF at `path` ([`record`], [`write_clip`]). Returns
+/// the frames written.
+///
+/// # Errors
+/// [`crate::EvalError::Io`] when the file cannot be written; as [`record`] and [`write_clip`].
+pub fn write_episode_clip(
+    path: &Path,
+    env: &EnvConfig,
+    seed: u64,
+    stride: usize,
+    panels: &mut [(String, Box<dyn Controller>)],
+) -> Result<usize> {
+    let mut runs = Vec::with_capacity(panels.len());
+    for (label, ctrl) in panels.iter_mut() {
+        let mut e = LaneChangeEnv::new(*env, seed)?;
+        let scenes = record(&mut e, ctrl.as_mut(), seed, stride, None)?;
+        runs.push(
+            scenes
+                .into_iter()
+                .map(|s| s.with_label(label.clone()))
+                .collect(),
+        );
+    }
+    let io = |source| crate::EvalError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(io)?;
+    write_clip(
+        std::io::BufWriter::new(file),
+        &Layout::default(),
+        env,
+        stride,
+        &runs,
+    )
 }

@@ -97,11 +97,7 @@ class LaneChangeEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        if seed is None and not self._started:
-            seed = int(self.np_random.integers(0, 2**63))
-        self._started = True
-        return self._core.reset(seed)
+        return self._core.reset(seed_for_reset(self, seed))
 
     def step(
         self, action: Any
@@ -120,6 +116,17 @@ class LaneChangeEnv(gym.Env):
     def __reduce__(self) -> tuple[Any, ...]:
         # The episode in progress is not shipped: an unpickled env starts with `reset`.
         return (_rebuild_env, (self._config_json, self._kwargs))
+
+
+def seed_for_reset(env: gym.Env, seed: int | None) -> int | None:
+    """Gymnasium's seeding for an env whose core keeps its own stream: ``seed`` when given;
+    for the first reset without one, a seed drawn from ``env.np_random``; else ``None`` (the
+    core's next episode). Expects ``env._started`` (False until the first reset)."""
+    gym.Env.reset(env, seed=seed)
+    if seed is None and not env._started:
+        seed = int(env.np_random.integers(0, 2**63))
+    env._started = True
+    return seed
 
 
 def _rebuild_env(config_json: str, kwargs: dict[str, Any]) -> LaneChangeEnv:

@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _lanechange
+from .env import seed_for_reset
 
 
 def _split(action: Any) -> tuple[int, Any]:
@@ -59,10 +60,7 @@ class PlatformEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        if seed is None and not self._started:
-            seed = int(self.np_random.integers(0, 2**63))
-        self._started = True
+        seed = seed_for_reset(self, seed)
         recorded = bool((options or {}).get("recorded_noise", False))
         return self._core.reset(seed, recorded), {}
 
@@ -108,10 +106,7 @@ class HardMoveEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        if seed is None and not self._started:
-            seed = int(self.np_random.integers(0, 2**63))
-        self._started = True
+        seed = seed_for_reset(self, seed)
         options = options or {}
         agent, target = options.get("agent"), options.get("target")
         if (agent is None) != (target is None):
