@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# One PASAC tuning trial (issue 27): train configs/tuning/<config>.toml on one tuning seed, then
+# validate its final checkpoint on validation traffic (base seed 777, 30 episodes, 0.11 veh/s;
+# never the test seeds) into results/tuning/<config>__seed<S>__<steps/1000>k.json.
+#   scripts/tuning-trial.sh t14-t11-gamma0.99 102 50000
+# Then: python3 scripts/tuning_table.py results/tuning/*.json > results/pasac-tuning.csv
+set -euo pipefail
+config=$1 seed=$2 steps=$3
+tag="${config}__seed${seed}__$((steps / 1000))k"
+work="${TUNING_WORK:-/tmp/tuning}/$tag"
+cargo run --release --quiet --example train -- --config "configs/tuning/$config.toml" \
+  --seed "$seed" --steps "$steps" --out "$work/train" --state-every 0
+cargo run --release --quiet --example compare -- --controllers pasac --densities 0.11 \
+  --episodes 30 --seed 777 --collision-episodes 0 \
+  --checkpoint "pasac-val=$work/train/final.pasac" --out "$work/val" --overwrite > "$work/val.log"
+cp "$work/val/results.json" "results/tuning/$tag.json"
+echo "$tag: $(grep -m1 -i 'pasac-val' "$work/val.log" || true)"
