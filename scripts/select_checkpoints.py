@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""Choose one checkpoint per training seed on validation traffic (issue 27's protocol allows it).
+
+For each run folder given, every `checkpoint_*.pasac` and `final.pasac` in it is evaluated by
+`compare` on validation traffic (base seed 777, never the test seeds 2024; 0.11 veh/s; 30
+episodes unless --episodes), the one with the highest mean reward is copied to
+`selected.pasac` beside them (so its `train_config.json` still travels with it), and
+`selection.csv` records every checkpoint's validation reward and which was chosen.
+
+    python3 scripts/select_checkpoints.py checkpoints/tuned/seed*/
+"""
+
+import argparse
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+
+def candidates(folder):
+    names = [n for n in os.listdir(folder) if n.startswith("checkpoint_") and n.endswith(".pasac")]
+    names.sort(key=lambda n: int(n[len("checkpoint_") : -len(".pasac")]))
+    if os.path.exists(os.path.join(folder, "final.pasac")):
+        names.append("final.pasac")
+    return names
+
+
+def validate(folder, episodes, seed, out):
+    subprocess.run(
+        ["cargo", "run", "--release", "--quiet", "--example", "compare", "--",
+         "--controllers", "pasac", "--densities", "0.11", "--episodes", str(episodes),
+         "--seed", str(seed), "--collision-episodes", "0", "--overwrite",
+         "--checkpoint", f"pasac-val={folder}/checkpoint_*.pasac,{folder}/final.pasac",
+         "--out", out],
+        check=True, stdout=subprocess.DEVNULL)
+    with open(os.path.join(out, "results.json"), encoding="utf-8") as f:
+        res = json.load(f)
+    by = {}
+    for e in res["episodes"]:
+        if e["controller"].startswith("pasac"):
+            by.setdefault(os.path.basename(e["checkpoint"]), []).append(e["total_reward"])
+    return {k: sum(v) / len(v) for k, v in by.items()}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folders", nargs="+")
+    ap.add_argument("--episodes", type=int, default=30)
+    ap.add_argument("--seed", type=int, default=777, help="validation base seed (not 2024)")
+    args = ap.parse_args()
+    if args.seed == 2024:
+        sys.exit("--seed 2024 is the test traffic; choose on validation traffic")
+    for folder in args.folders:
+        folder = folder.rstrip("/")
+        names = candidates(folder)
+        if not names:
+            sys.exit(f"{folder}: no checkpoint_*.pasac or final.pasac")
+        with tempfile.TemporaryDirectory() as tmp:
+            rewards = validate(folder, args.episodes, args.seed, tmp)
+        missing = [n for n in names if n not in rewards]
+        if missing:
+            sys.exit(f"{folder}: compare evaluated no episode of {missing}")
+        # Ties go to the later checkpoint: it has trained longer.
+        best = max(reversed(names), key=lambda n: rewards[n])
+        shutil.copyfile(os.path.join(folder, best), os.path.join(folder, "selected.pasac"))
+        with open(os.path.join(folder, "selection.csv"), "w", newline="", encoding="utf-8") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["checkpoint", "validation_reward", "selected"])
+            for n in names:
+                w.writerow([n, f"{rewards[n]:.2f}", int(n == best)])
+        print(f"{folder}: {best} ({rewards[best]:.2f}; final {rewards.get('final.pasac', float('nan')):.2f})")
+
+
+if __name__ == "__main__":
+    main()
