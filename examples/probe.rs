@@ -1,7 +1,8 @@
 //! Probes controllers on the empty road, where the task is simplest: for PASAC checkpoints, V and
 //! Q swept over the ego's speed and the acceleration with the greedy action along the sweep (do
 //! the critics know the set speed and the jerk?); for every controller, where its closed loop
-//! settles from 1 m/s below and above the set speed.
+//! settles from 1 m/s below and above the set speed; and behind a slow leader with the other lane
+//! free, whether the critics value a lane change above keeping (and whether the policy asks).
 //!
 //! ```text
 //! cargo run --release --example probe -- --checkpoint checkpoints/seed1/final.pasac
@@ -15,7 +16,7 @@ use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers::{self, Controller, PasacController};
 use lanechange::eval::env::EnvConfig;
-use lanechange::eval::probe::{SweepRow, settle, sweep};
+use lanechange::eval::probe::{LaneDecisionRow, SweepRow, behind_leader, settle, sweep};
 
 #[derive(Parser)]
 #[command(about = "V, Q and the greedy action on the empty road, and the settling speed")]
@@ -41,6 +42,10 @@ struct Args {
 const ACCELS: [f64; 11] = [-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5];
 /// The initial speeds of the settling runs: 1 m/s either side of the set speed.
 const FROM: [f64; 2] = [12.89, 14.89];
+/// The gaps to the slow leader of the lane-decision probe, m.
+const GAPS: [f64; 9] = [10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 60.0, 100.0, 150.0];
+/// The slow leader's speed of the lane-decision probe (the typical start's), m/s.
+const SLOW_LEADER: f64 = 12.89;
 /// How close counts as settled, m/s.
 const TOLERANCE: f64 = 0.1;
 
@@ -91,6 +96,23 @@ fn print_sweep(rows: &[SweepRow], v_safe: f64) {
     }
 }
 
+fn print_lane_decision(rows: &[LaneDecisionRow]) {
+    println!(
+        "{:>7} {:>9} {:>9} {:>9} {:>6}",
+        "gap (m)", "Q keep", "Q change", "change-keep", "greedy"
+    );
+    for r in rows {
+        println!(
+            "{:>7.1} {:>9.3} {:>9.3} {:>11.3} {:>6}",
+            r.gap,
+            r.q_keep,
+            r.q_change,
+            r.q_change - r.q_keep,
+            if r.greedy_change { "change" } else { "keep" }
+        );
+    }
+}
+
 fn print_settling(ctrl: &mut dyn Controller, env: &EnvConfig, v_safe: f64) -> Result<(), String> {
     for from in FROM {
         let s = settle(ctrl, env, from, v_safe, TOLERANCE).map_err(|e| e.to_string())?;
@@ -133,6 +155,12 @@ fn run(args: &Args) -> Result<(), String> {
         );
         let rows = sweep(&mut pasac, &env, &speeds, &ACCELS).map_err(|e| e.to_string())?;
         print_sweep(&rows, v_safe);
+        println!(
+            "behind a {SLOW_LEADER} m/s leader at the set speed, the other lane free (Q min over critics, greedy acceleration):"
+        );
+        let lanes =
+            behind_leader(&mut pasac, &env, SLOW_LEADER, &GAPS).map_err(|e| e.to_string())?;
+        print_lane_decision(&lanes);
         println!("greedy policy on the empty road:");
         print_settling(&mut pasac, &env, v_safe)?;
         println!();

@@ -91,6 +91,64 @@ pub fn sweep(
     Ok(rows)
 }
 
+/// One gap of [`behind_leader`]: what the critics think of changing lanes there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneDecisionRow {
+    /// Gap to the slow leader, m.
+    pub gap: f64,
+    /// `min_i Q_i` of keeping the lane with the greedy acceleration.
+    pub q_keep: f32,
+    /// `min_i Q_i` of asking to change with the same acceleration.
+    pub q_change: f32,
+    /// Whether the greedy policy asks to change lanes.
+    pub greedy_change: bool,
+}
+
+/// The ego at the set speed (`a_ego = 0`) behind a leader at `leader_speed` m/s, `gap` m ahead
+/// for each of `gaps`, with the other lane free and nobody behind: Q of keeping and of changing
+/// lanes (both with the greedy acceleration, min over critics) and the greedy lane choice. A
+/// critic that knows the task values the change above keeping wherever the leader is slower and
+/// the gap is short, since the other lane costs nothing but the change.
+pub fn behind_leader(
+    pasac: &mut PasacController,
+    base: &EnvConfig,
+    leader_speed: f64,
+    gaps: &[f64],
+) -> Result<Vec<LaneDecisionRow>> {
+    let v = base.reward.weights.v_safe;
+    let free = free_road_observation(base, v, 0.0)?;
+    let mut rows = Vec::with_capacity(gaps.len());
+    let mut q = Vec::new();
+    for &gap in gaps {
+        let obs = Observation {
+            d_p: gap,
+            v_p: leader_speed,
+            ..free
+        };
+        let x = obs.normalized(pasac.obs_scale());
+        let greedy = pasac.agent_mut().act_deterministic(&x)?;
+        let mut q_of = |discrete: usize| -> Result<f32> {
+            let mut weights = vec![0.0; greedy.weights.len()];
+            weights[discrete] = 1.0;
+            let action = HybridAction {
+                discrete,
+                weights,
+                continuous: greedy.continuous.clone(),
+            };
+            pasac.agent_mut().q_values_into(&x, &action, &mut q)?;
+            Ok(q.iter().copied().fold(f32::INFINITY, f32::min))
+        };
+        let (q_keep, q_change) = (q_of(0)?, q_of(1)?);
+        rows.push(LaneDecisionRow {
+            gap,
+            q_keep,
+            q_change,
+            greedy_change: greedy.discrete == 1,
+        });
+    }
+    Ok(rows)
+}
+
 /// How a closed loop settled on the empty road.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settling {
