@@ -8,7 +8,15 @@ set -euo pipefail
 config=$1 seed=$2 steps=$3
 tag="${config}__seed${seed}__$((steps / 1000))k"
 work="${TUNING_WORK:-/tmp/tuning}/$tag"
-cargo run --release --quiet --example train -- --config "configs/tuning/$config.toml" \
+# CHECKPOINT_EVERY=N keeps a checkpoint every N steps (for scripts/select_checkpoints.py); the
+# learner's config is unchanged.
+cfg="configs/tuning/$config.toml"
+if [[ -n "${CHECKPOINT_EVERY:-}" ]]; then
+  mkdir -p "$work"
+  { echo "checkpoint_every = $CHECKPOINT_EVERY"; cat "$cfg"; } > "$work/config.toml"
+  cfg="$work/config.toml"
+fi
+cargo run --release --quiet --example train -- --config "$cfg" \
   --seed "$seed" --steps "$steps" --out "$work/train" --state-every 0
 cargo run --release --quiet --example compare -- --controllers pasac --densities 0.11 \
   --episodes 30 --seed 777 --collision-episodes 0 \
