@@ -1,0 +1,82 @@
+//! Issue 27's behaviour tests of the committed `pasac-tuned` row (every checkpoint of the default
+//! row, one per training seed, as `compare` evaluates them): on the empty road it settles on the
+//! set speed from either side, and behind the typical start's slow leader with the adjacent lane
+//! free it changes lanes and passes. Both expectations are the task's, derived by hand: the
+//! empty road costs nothing but the speed and jerk terms, so the set speed (13.89 m/s) held
+//! still is the optimum; behind a leader 1 m/s slower, staying costs 0.32 a step in the speed
+//! term for the rest of the road, a change 4.45 once.
+
+use std::path::{Path, PathBuf};
+
+use lanechange::eval::controllers::{Controller, PasacController};
+use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
+use lanechange::eval::probe::settle;
+use lanechange::eval::rows::default_rows;
+use lanechange::traffic_sim::{EpisodeStatus, LeaderDesiredSpeed, StartProtocol};
+
+fn tuned_checkpoints() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rows = default_rows(root).unwrap();
+    let row = rows
+        .into_iter()
+        .find(|r| r.id.name() == "pasac-tuned")
+        .expect("the pasac-tuned row's checkpoints are committed");
+    assert_eq!(row.checkpoints.len(), 5, "five training seeds");
+    row.checkpoints
+}
+
+#[test]
+fn every_tuned_checkpoint_settles_within_0_1_m_s_of_the_set_speed_within_10_s_from_either_side() {
+    let env = EnvConfig::default();
+    let v_safe = env.reward.weights.v_safe;
+    for ckpt in tuned_checkpoints() {
+        let mut pasac = PasacController::load(&ckpt, &env).unwrap();
+        for from in [12.89, 14.89] {
+            let s = settle(&mut pasac, &env, from, v_safe, 0.1).unwrap();
+            let t = s.settle_time.unwrap_or(f64::INFINITY);
+            assert!(
+                t <= 10.0,
+                "{}: from {from} m/s it stays within 0.1 m/s of {v_safe} only from {t} s (last 10 s at {:.3} m/s)",
+                ckpt.display(),
+                s.settled_speed
+            );
+        }
+    }
+}
+
+#[test]
+fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjacent_lane_free() {
+    // The typical start on an otherwise empty road: the ego at 13.89 m/s, 30 m behind a leader
+    // that keeps 12.89 m/s, the other lane empty.
+    let mut cfg = EnvConfig::with_density(0.0);
+    cfg.scenario.start = StartProtocol::Typical;
+    cfg.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
+    for ckpt in tuned_checkpoints() {
+        let mut pasac = PasacController::load(&ckpt, &cfg).unwrap();
+        let mut env = LaneChangeEnv::new(cfg, 5).unwrap();
+        assert!((env.observation().d_p - 30.0).abs() < 1e-9);
+        pasac.reset();
+        let mut obs = env.observation();
+        let mut changes = 0;
+        let status = loop {
+            let s = env.step(pasac.act(&obs).unwrap()).unwrap();
+            changes += usize::from(s.info.lane_changed);
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                break s.info.status;
+            }
+        };
+        assert!(
+            !matches!(status, EpisodeStatus::Collision(_)),
+            "{}",
+            ckpt.display()
+        );
+        assert!(changes >= 1, "{}: never changed lanes", ckpt.display());
+        assert_eq!(
+            env.passed_initial_leader().unwrap(),
+            Some(true),
+            "{}: did not pass the slow leader ({changes} changes)",
+            ckpt.display()
+        );
+    }
+}
