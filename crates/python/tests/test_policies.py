@@ -70,7 +70,8 @@ def test_tuned_pasac_from_python_gives_compares_episodes(table3, root, density):
     # The tuned row is fed as it was trained: the centred observation, the acceleration's
     # change as the action and the 3 s hold, all from its train_config.json.
     env_cfg, episodes = table3
-    ckpt = "checkpoints/tuned/seed201/final.pasac"
+    # The row's first checkpoint, as compare evaluated it.
+    ckpt = min(e["checkpoint"] for e in episodes if e["controller"] == "pasac-tuned")
     rows = [
         e for e in episodes
         if e["controller"] == "pasac-tuned" and e["density"] == density and e["checkpoint"] == ckpt
