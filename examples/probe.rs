@@ -98,17 +98,18 @@ fn print_sweep(rows: &[SweepRow], v_safe: f64) {
 
 fn print_lane_decision(rows: &[LaneDecisionRow]) {
     println!(
-        "{:>7} {:>9} {:>9} {:>9} {:>6}",
-        "gap (m)", "Q keep", "Q change", "change-keep", "greedy"
+        "{:>7} {:>9} {:>9} {:>11} {:>6} {:>8}",
+        "gap (m)", "Q keep", "Q change", "change-keep", "greedy", "greedy a"
     );
     for r in rows {
         println!(
-            "{:>7.1} {:>9.3} {:>9.3} {:>11.3} {:>6}",
+            "{:>7.1} {:>9.3} {:>9.3} {:>11.3} {:>6} {:>8.3}",
             r.gap,
             r.q_keep,
             r.q_change,
             r.q_change - r.q_keep,
-            if r.greedy_change { "change" } else { "keep" }
+            if r.greedy_change { "change" } else { "keep" },
+            r.greedy_accel
         );
     }
 }

@@ -97,7 +97,7 @@ fn training_curves_csv_holds_every_episode_of_the_tuned_rows_five_runs() {
     }
     assert_eq!(
         last.keys().collect::<Vec<_>>(),
-        ["seed201", "seed202", "seed203", "seed204", "seed205"]
+        ["seed301", "seed302", "seed303", "seed304", "seed305"]
     );
     // Each run's log ends with its last finished episode, within one episode of 150,000 steps
     // (configs/tuned.toml).

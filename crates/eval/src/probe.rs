@@ -102,6 +102,8 @@ pub struct LaneDecisionRow {
     pub q_change: f32,
     /// Whether the greedy policy asks to change lanes.
     pub greedy_change: bool,
+    /// The acceleration the greedy policy commands, m/s² (from `a_ego = 0`).
+    pub greedy_accel: f64,
 }
 
 /// The ego at the set speed (`a_ego = 0`) behind a leader at `leader_speed` m/s, `gap` m ahead
@@ -139,11 +141,13 @@ pub fn behind_leader(
             Ok(q.iter().copied().fold(f32::INFINITY, f32::min))
         };
         let (q_keep, q_change) = (q_of(0)?, q_of(1)?);
+        let u = f64::from(greedy.continuous[0]);
         rows.push(LaneDecisionRow {
             gap,
             q_keep,
             q_change,
             greedy_change: greedy.discrete == 1,
+            greedy_accel: pasac.action_reading().accel(u, obs.a_ego, base),
         });
     }
     Ok(rows)

@@ -18,10 +18,11 @@ pub struct PasacRow {
 
 /// The default rows, relative to the directory `root` (the repository): `pasac` from
 /// `checkpoints/seed*/final.pasac` (Table 2's runs) and `pasac-tuned` from
-/// `checkpoints/tuned/seed*/final.pasac`.
+/// `checkpoints/tuned-r2/seed*/selected.pasac` (issue 27's second round, one checkpoint per seed
+/// chosen on validation traffic by `scripts/select_checkpoints.py`).
 pub const DEFAULT_ROWS: [(&str, &str); 2] = [
     ("pasac", "checkpoints/seed*/final.pasac"),
-    ("pasac-tuned", "checkpoints/tuned/seed*/final.pasac"),
+    ("pasac-tuned", "checkpoints/tuned-r2/seed*/selected.pasac"),
 ];
 
 /// The default rows ([`DEFAULT_ROWS`]) under `root` (`""`: the current directory, paths kept
