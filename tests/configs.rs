@@ -223,7 +223,7 @@ fn learner_fields_config_lists_every_learner_field_at_its_default() {
 }
 
 #[test]
-fn tuning_configs_parse_validate_and_the_tuned_one_is_t11_at_150k() {
+fn tuning_configs_parse_validate_and_the_tuned_ones_are_t16_and_t11_at_150k() {
     let dir = format!("{}/configs/tuning", env!("CARGO_MANIFEST_DIR"));
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
@@ -236,16 +236,22 @@ fn tuning_configs_parse_validate_and_the_tuned_one_is_t11_at_150k() {
         assert!(text.starts_with("# Tuning t"), "{}", path.display());
         n += 1;
     }
-    assert_eq!(n, 12);
-    let tuned = load("tuned.toml");
-    let t11 = load("tuning/t11-t10-hold3.toml");
-    assert_eq!(tuned.steps, 150_000);
-    assert_eq!(
-        TrainConfig {
-            steps: t11.steps,
-            checkpoint_every: t11.checkpoint_every,
-            ..tuned
-        },
-        t11
-    );
+    // Round 1's t01-t12 and round 2's t13-t24.
+    assert_eq!(n, 24);
+    // Each tuned config is its trial at 150,000 steps; only the checkpoint interval may differ.
+    for (tuned, trial) in [
+        ("tuned.toml", "tuning/t16-t11-warm-discrete.toml"),
+        ("tuned-round1.toml", "tuning/t11-t10-hold3.toml"),
+    ] {
+        let (tuned, trial) = (load(tuned), load(trial));
+        assert_eq!(tuned.steps, 150_000);
+        assert_eq!(
+            TrainConfig {
+                steps: trial.steps,
+                checkpoint_every: trial.checkpoint_every,
+                ..tuned
+            },
+            trial
+        );
+    }
 }
