@@ -15,7 +15,7 @@
 //! on the same traffic seed and stacks it below the first:
 //!
 //! ```text
-//! cargo run --release --example trace -- --controller pasac --checkpoint checkpoints/tuned/seed201/final.pasac \
+//! cargo run --release --example trace -- --controller pasac --checkpoint checkpoints/tuned-r2/seed301/selected.pasac \
 //!     --seed 3123621641968 --config configs/eval/typical-start.toml --video overtake.gif --also tlacc > trace.csv
 //! ```
 

@@ -5,9 +5,9 @@
 //! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
 //! [`train`]ing (with training states, so that a killed run resumes bit for bit:
-//! [`train::TrainRun`]), the [`probe`] of a controller on the empty road, a top-down
-//! [`render`]er with GIF clips ([`video`]), and the metrics, tables and
-//! figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
+//! [`train::TrainRun`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
+//! behind a slow leader), a top-down [`render`]er with GIF clips ([`video`]), and the metrics,
+//! tables and figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
 //! [`ControllerKind`] under a name, so that several PASAC rows, [`rows`], sit side by side) and
 //! [`Density`]; every episode's reward is kept by term ([`reward::TermSums`]). By default the
 //! ego runs under the safety checks of SUMO's default modes for a vehicle driven over TraCI

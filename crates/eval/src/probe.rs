@@ -1,7 +1,8 @@
 //! Probing a controller where the task is simplest, the empty road: what PASAC's critics think of
 //! the set speed (V and Q swept over the ego's speed and the acceleration, and the greedy action
-//! along the sweep), and where a controller's closed loop settles from 1 m/s below and above it.
-//! `cargo run --release --example probe` prints both.
+//! along the sweep), and where a controller's closed loop settles from 1 m/s below and above it;
+//! and one step from it, PASAC's lane decision behind a slow leader with the other lane free
+//! ([`behind_leader`]). `cargo run --release --example probe` prints all three.
 
 use pasac::HybridAction;
 
