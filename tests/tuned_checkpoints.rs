@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use lanechange::eval::controllers::{Controller, PasacController};
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
-use lanechange::eval::probe::settle;
+use lanechange::eval::probe::{behind_leader, settle};
 use lanechange::eval::rows::default_rows;
 use lanechange::traffic_sim::{EpisodeStatus, LeaderDesiredSpeed, StartProtocol};
 
@@ -77,6 +77,28 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
             Some(true),
             "{}: did not pass the slow leader ({changes} changes)",
             ckpt.display()
+        );
+    }
+}
+
+#[test]
+fn every_tuned_checkpoints_critics_value_a_change_above_keeping_10_m_behind_a_slow_leader() {
+    // Round 1's seed 201, whose cold discrete head stopped trying changes, valued it 21 below
+    // keeping there and never passed (RESULTS.md, "The probe"). By hand: 10 m behind a leader
+    // 1 m/s slower with the other lane free, keeping costs 15 m of gap shortfall (0.22 a step
+    // each) until the ego has braked away the closing speed, then 0.32 a step in the speed term;
+    // a change costs 4.45 once.
+    let env = EnvConfig::default();
+    for ckpt in tuned_checkpoints() {
+        let mut pasac = PasacController::load(&ckpt, &env).unwrap();
+        let rows = behind_leader(&mut pasac, &env, 12.89, &[10.0]).unwrap();
+        let r = &rows[0];
+        assert!(
+            r.q_change > r.q_keep,
+            "{}: Q(change) {} <= Q(keep) {}",
+            ckpt.display(),
+            r.q_change,
+            r.q_keep
         );
     }
 }

@@ -149,10 +149,12 @@ mod tests {
     fn rows_are_named_grouped_and_checked() {
         let root = std::env::temp_dir().join(format!("lanechange-rows-{}", std::process::id()));
         let dir = root.join("checkpoints");
-        for s in ["seed1", "seed2", "tuned/seed1"] {
+        for s in ["seed1", "seed2", "tuned-r2/seed1"] {
             std::fs::create_dir_all(dir.join(s)).unwrap();
             std::fs::write(dir.join(s).join("final.pasac"), b"x").unwrap();
         }
+        // The tuned row is each seed's chosen checkpoint, not its final one.
+        std::fs::write(dir.join("tuned-r2/seed1/selected.pasac"), b"x").unwrap();
         let d = dir.display();
         let rows = parse_rows(&[
             format!("pasac-x={d}/seed1/final.pasac"),
@@ -180,7 +182,7 @@ mod tests {
         assert_eq!(names, ["pasac", "pasac-tuned"]);
         assert_eq!(
             defaults[1].checkpoints,
-            [dir.join("tuned/seed1/final.pasac")]
+            [dir.join("tuned-r2/seed1/selected.pasac")]
         );
         std::fs::remove_dir_all(&root).unwrap();
     }
