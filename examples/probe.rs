@@ -19,7 +19,9 @@ use lanechange::eval::env::EnvConfig;
 use lanechange::eval::probe::{LaneDecisionRow, SweepRow, behind_leader, settle, sweep};
 
 #[derive(Parser)]
-#[command(about = "V, Q and the greedy action on the empty road, and the settling speed")]
+#[command(
+    about = "V, Q and the greedy action on the empty road, the settling speed, and the lane decision behind a slow leader"
+)]
 struct Args {
     /// PASAC checkpoints to probe (comma separated).
     #[arg(long, value_delimiter = ',')]
