@@ -315,6 +315,16 @@ pub fn render(scene: &Scene, layout: &Layout) -> Frame {
         }
     }
     let half_w = 0.5 * VEHICLE_WIDTH_M * s;
+    let vehicle = |f: &mut Frame, v: &VehicleState, role: Colour| {
+        let yc = layout.lane_centre_row(v.lane, scene.lanes, scene.lane_width);
+        f.fill(
+            col(v.pos - v.length),
+            col(v.pos),
+            yc - half_w,
+            yc + half_w,
+            role,
+        );
+    };
     for v in &scene.vehicles {
         let role = if v.id == scene.ego.id {
             Colour::Ego
@@ -329,24 +339,11 @@ pub fn render(scene: &Scene, layout: &Layout) -> Frame {
         if role == Colour::Ego {
             continue;
         }
-        let yc = layout.lane_centre_row(v.lane, scene.lanes, scene.lane_width);
-        f.fill(
-            col(v.pos - v.length),
-            col(v.pos),
-            yc - half_w,
-            yc + half_w,
-            role,
-        );
+        vehicle(&mut f, v, role);
     }
     let ego = &scene.ego;
+    vehicle(&mut f, ego, Colour::Ego);
     let yc = layout.lane_centre_row(ego.lane, scene.lanes, scene.lane_width);
-    f.fill(
-        col(ego.pos - ego.length),
-        col(ego.pos),
-        yc - half_w,
-        yc + half_w,
-        Colour::Ego,
-    );
     let change = scene.action.is_some_and(|a| a.change_lane);
     if change {
         // A marker on the side of the lane the ego asks for (the other lane: left if any).
