@@ -367,6 +367,10 @@ pub struct PasacController {
     hold: ChangeHold,
     env: EnvConfig,
     action: HybridAction,
+    /// Environment steps per decision ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)).
+    decision_steps: u32,
+    /// Steps since the last decision, in `0..decision_steps`.
+    since_decision: u32,
 }
 
 impl PasacController {
@@ -385,19 +389,28 @@ impl PasacController {
     }
 
     /// Feeds the policy as `cfg` trained it: its observation reading (`cfg.env.obs`), its action
-    /// reading ([`TrainConfig::action`](crate::train::TrainConfig::action)) and its hold after a
-    /// lane change ([`TrainConfig::change_hold_s`](crate::train::TrainConfig::change_hold_s)).
+    /// reading ([`TrainConfig::action`](crate::train::TrainConfig::action)), its hold after a
+    /// lane change ([`TrainConfig::change_hold_s`](crate::train::TrainConfig::change_hold_s))
+    /// and its steps per decision
+    /// ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)).
     pub fn with_learner(mut self, cfg: &crate::train::TrainConfig) -> Self {
         self.scale = cfg.env.obs;
         self.reading = cfg.action;
         self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
+        self.decision_steps = cfg.decision_steps.max(1);
         self
     }
 
-    /// Whether the policy keeps state within an episode (a hold after a lane change), so that
-    /// one instance must not act for several episodes at once.
+    /// Whether the policy keeps state within an episode (a hold after a lane change, or a
+    /// decision held over several steps), so that one instance must not act for several
+    /// episodes at once.
     pub fn is_stateful(&self) -> bool {
-        self.hold.hold > 0.0
+        self.hold.hold > 0.0 || self.decision_steps > 1
+    }
+
+    /// Environment steps per decision (from its `train_config.json`; 1 without one).
+    pub fn decision_steps(&self) -> u32 {
+        self.decision_steps
     }
 
     /// The observation reading the policy is fed with.
@@ -442,6 +455,8 @@ impl PasacController {
             hold: ChangeHold::new(0.0, env.sim.dt),
             env: *env,
             action,
+            decision_steps: 1,
+            since_decision: 0,
         })
     }
 }
@@ -452,11 +467,18 @@ impl Controller for PasacController {
     }
     fn reset(&mut self) {
         self.hold.reset();
+        self.since_decision = 0;
     }
+    /// Decides every `decision_steps` steps, as in training: between decisions the held
+    /// continuous action is read again at each step and no change is requested.
     fn act(&mut self, obs: &Observation) -> Result<Action> {
         let (_, holding) = self.hold.observe(obs);
-        let x = obs.normalized(&self.scale);
-        self.agent.act_deterministic_into(&x, &mut self.action)?;
+        let decide = self.since_decision == 0;
+        if decide {
+            let x = obs.normalized(&self.scale);
+            self.agent.act_deterministic_into(&x, &mut self.action)?;
+        }
+        self.since_decision = (self.since_decision + 1) % self.decision_steps;
         let u = f64::from(self.action.continuous[0]);
         let accel = self.reading.accel(u, obs.a_ego, &self.env);
         if !accel.is_finite() {
@@ -467,7 +489,7 @@ impl Controller for PasacController {
         }
         Ok(Action {
             accel,
-            change_lane: self.action.discrete == 1 && !holding,
+            change_lane: decide && self.action.discrete == 1 && !holding,
         })
     }
 }

@@ -27,7 +27,8 @@ use crate::record::TrainLogRow;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
-    /// Environment steps (paper: 300,000).
+    /// Learner steps (paper: 300,000): environment steps while [`Self::decision_steps`] is 1,
+    /// decisions otherwise (each `decision_steps` environment steps).
     pub steps: u64,
     /// The one seed of the run (agent and training episodes).
     pub seed: u64,
@@ -63,6 +64,19 @@ pub struct TrainConfig {
     /// `train_config.json`. Omitted there while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub change_hold_s: f64,
+    /// Environment steps per learner decision (>= 1). Default 1: the learner acts every 0.1 s
+    /// step (the paper's PASAC). With `k > 1` its continuous action is applied at each of the
+    /// next `k` steps (read by [`Self::action`] at each), its change request only at the
+    /// first, and it stores the sum of their rewards as one transition: `pasac.gamma` and every
+    /// count of the learner (`steps`, `checkpoint_every`, the buffer, `learning_starts`) are
+    /// per decision, so the critics see a `k` times longer horizon through `k` times fewer
+    /// bootstraps. It travels with the checkpoint in `train_config.json`; omitted there while 1.
+    #[serde(skip_serializing_if = "is_one_u32")]
+    pub decision_steps: u32,
+}
+
+fn is_one_u32(x: &u32) -> bool {
+    *x == 1
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -145,6 +159,9 @@ impl TrainConfig {
                 format!("must be finite and >= 0, got {}", self.change_hold_s),
             ));
         }
+        if self.decision_steps == 0 {
+            return Err(invalid("decision_steps", "must be >= 1, got 0"));
+        }
         self.action.validate()
     }
 }
@@ -161,6 +178,7 @@ impl Default for TrainConfig {
             reward_scale: 1.0,
             action: ActionReading::Accel,
             change_hold_s: 0.0,
+            decision_steps: 1,
         }
     }
 }
@@ -208,6 +226,7 @@ pub struct PasacEnv {
     reward_scale: f64,
     action: ActionReading,
     hold: ChangeHold,
+    decision_steps: u32,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -225,6 +244,7 @@ impl PasacEnv {
             reward_scale: 1.0,
             action: ActionReading::Accel,
             hold: ChangeHold::new(0.0, dt),
+            decision_steps: 1,
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -247,6 +267,13 @@ impl PasacEnv {
     /// ([`TrainConfig::change_hold_s`]).
     pub fn with_change_hold(mut self, hold_s: f64) -> Self {
         self.hold = ChangeHold::new(hold_s, self.env.config().sim.dt);
+        self
+    }
+
+    /// Holds each learner action for `k` environment steps ([`TrainConfig::decision_steps`];
+    /// 0 is read as 1).
+    pub fn with_decision_steps(mut self, k: u32) -> Self {
+        self.decision_steps = k.max(1);
         self
     }
 
@@ -275,24 +302,33 @@ impl pasac::Environment for PasacEnv {
 
     fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> Result<StepOutcome> {
         let u = f64::from(action.continuous[0]);
-        let obs = self.env.observation();
-        let accel = self.action.accel(u, obs.a_ego, self.env.config());
-        let (_, holding) = self.hold.observe(&obs);
-        let s = self.env.step(Action {
-            accel,
-            change_lane: action.discrete == 1 && !holding,
-        })?;
+        let mut reward = 0.0;
+        let mut k = 0;
+        let s = loop {
+            let obs = self.env.observation();
+            let accel = self.action.accel(u, obs.a_ego, self.env.config());
+            let (_, holding) = self.hold.observe(&obs);
+            let s = self.env.step(Action {
+                accel,
+                change_lane: k == 0 && action.discrete == 1 && !holding,
+            })?;
+            reward += s.reward;
+            self.log.reward += s.reward;
+            self.log.steps += 1;
+            k += 1;
+            if s.terminated || s.truncated || k >= self.decision_steps {
+                break s;
+            }
+        };
         next_obs.copy_from_slice(&s.obs.normalized(&self.env.config().obs));
         let road_end = self.bootstrap_at_road_end
             && matches!(s.info.status, traffic_sim::EpisodeStatus::ReachedEnd);
-        self.log.reward += s.reward;
-        self.log.steps += 1;
         self.log.collided = matches!(s.info.status, traffic_sim::EpisodeStatus::Collision(_));
         if s.terminated || s.truncated {
             self.finished.set(self.log);
         }
         Ok(StepOutcome {
-            reward: (s.reward * self.reward_scale) as f32,
+            reward: (reward * self.reward_scale) as f32,
             terminated: s.terminated && !road_end,
             truncated: s.truncated || road_end,
         })

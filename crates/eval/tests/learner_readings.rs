@@ -102,3 +102,86 @@ fn two_rows_with_different_readings_are_each_fed_as_trained() {
     assert!(e.contains("train_config.json"), "{e}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn decision_steps_sum_k_environment_steps_into_one_transition() {
+    use lanechange_eval::env::{Action, LaneChangeEnv};
+    use lanechange_eval::train::PasacEnv;
+    use pasac::{Environment, HybridAction};
+    let env = EnvConfig::default();
+    let reading = ActionReading::AccelChange { max_change: 0.5 };
+    let (k, seed, u) = (4, 31, 0.3_f64);
+    let mut learner = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true)
+        .with_action_reading(reading)
+        .with_decision_steps(k);
+    let mut by_hand = LaneChangeEnv::new(env, seed).unwrap();
+    let mut obs = vec![0.0; OBS_DIM];
+    learner.reset(Some(seed), &mut obs).unwrap();
+    let start = by_hand.reset(seed).unwrap();
+    let mut action = HybridAction::zeros(&learner_action_space(&env, &reading).unwrap());
+    action.discrete = 1;
+    action.continuous[0] = u as f32;
+    let mut next = vec![0.0; OBS_DIM];
+    let out = learner.step(&action, &mut next).unwrap();
+    // By hand: the change requested at the first of the k steps only, the acceleration read
+    // again from the ego's own at each, the k rewards summed.
+    let mut reward = 0.0;
+    let mut last = by_hand.observation();
+    for i in 0..k {
+        let s = by_hand
+            .step(Action {
+                accel: reading.accel(u, by_hand.observation().a_ego, &env),
+                change_lane: i == 0,
+            })
+            .unwrap();
+        reward += s.reward;
+        last = s.obs;
+    }
+    assert_eq!(out.reward, reward as f32);
+    assert_eq!(next, last.normalized(&env.obs).to_vec());
+    assert!(!out.terminated && !out.truncated);
+    // The change happened, so a second request within the k steps would have shown.
+    assert_ne!(last.target_lane, start.target_lane);
+}
+
+#[test]
+fn a_policy_trained_with_decision_steps_decides_every_k_steps() {
+    let root = std::env::temp_dir().join(format!("lanechange-decisions-{}", std::process::id()));
+    let env = EnvConfig::default();
+    let cfg = TrainConfig {
+        action: ActionReading::AccelChange { max_change: 0.5 },
+        decision_steps: 3,
+        ..TrainConfig::default()
+    };
+    let path = save(&root, Some(&cfg));
+    let mut ctrl = PasacController::load(&path, &env).unwrap();
+    assert_eq!(ctrl.decision_steps(), 3);
+    assert!(ctrl.is_stateful());
+    let mut reference = PasacController::load(&path, &env).unwrap();
+    for episode in 0..2 {
+        ctrl.reset();
+        let mut held = (0.0, 0);
+        for t in 0..7 {
+            let mut o = observation();
+            o.a_ego = -0.75 + 0.2 * f64::from(t) + f64::from(episode);
+            o.d_p = 30.0 - f64::from(t);
+            let x = o.normalized(ctrl.obs_scale());
+            if t % 3 == 0 {
+                let a = reference.agent_mut().act_deterministic(&x).unwrap();
+                held = (f64::from(a.continuous[0]), a.discrete);
+            }
+            let got = ctrl.act(&o).unwrap();
+            let expected = (o.a_ego + held.0).clamp(env.sim.ego.a_min, env.sim.ego.a_max);
+            assert_eq!(got.accel, expected, "episode {episode}, step {t}");
+            assert_eq!(got.change_lane, t % 3 == 0 && held.1 == 1, "step {t}");
+        }
+    }
+    // decision_steps 0 is refused by name.
+    let bad = TrainConfig {
+        decision_steps: 0,
+        ..TrainConfig::default()
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("decision_steps"), "{e}");
+    let _ = std::fs::remove_dir_all(&root);
+}

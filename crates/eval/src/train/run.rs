@@ -368,7 +368,8 @@ impl TrainRun {
         let mut env = PasacEnv::new(env, cfg.bootstrap_at_road_end)
             .with_reward_scale(cfg.reward_scale)
             .with_action_reading(cfg.action)
-            .with_change_hold(cfg.change_hold_s);
+            .with_change_hold(cfg.change_hold_s)
+            .with_decision_steps(cfg.decision_steps);
         let finished = env.finished.clone();
         let mut means = Means::default();
         let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);
