@@ -19,7 +19,7 @@ use pasac::{Bound, HybridAction, HybridActionSpace, PasacConfig, StepOutcome};
 use serde::{Deserialize, Serialize};
 
 use crate::controllers::ChangeHold;
-use crate::env::{Action, EnvConfig, LaneChangeEnv, OBS_DIM};
+use crate::env::{Action, EnvConfig, LaneChangeEnv, OBS_DIM, Observation};
 use crate::error::{EvalError, Result, invalid};
 use crate::record::TrainLogRow;
 
@@ -73,6 +73,15 @@ pub struct TrainConfig {
     /// bootstraps. It travels with the checkpoint in `train_config.json`; omitted there while 1.
     #[serde(skip_serializing_if = "is_one_u32")]
     pub decision_steps: u32,
+    /// Potential-based shaping of the leader gap (Ng, Harada and Russell 1999), `lambda >= 0`:
+    /// the learner stores `r + gamma phi(s') - phi(s)` with `phi(s) = -lambda c(s) / (1 -
+    /// gamma)`, `c(s)` the leader-gap cost of one step at the observed gap (`phi = 0` after a
+    /// terminal step). Every episode's shaped return is its return minus `phi(s_0)`, so the
+    /// order of policies under our reward is unchanged; with `lambda = 1`, `phi` is what staying
+    /// at this gap would cost for ever, so opening the gap pays at once instead of over the
+    /// seconds it takes. Default 0: none. Omitted from `train_config.json` while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub leader_gap_potential: f64,
 }
 
 fn is_one_u32(x: &u32) -> bool {
@@ -159,6 +168,18 @@ impl TrainConfig {
                 format!("must be finite and >= 0, got {}", self.change_hold_s),
             ));
         }
+        if !(self.leader_gap_potential.is_finite() && self.leader_gap_potential >= 0.0) {
+            return Err(invalid(
+                "leader_gap_potential",
+                format!("must be finite and >= 0, got {}", self.leader_gap_potential),
+            ));
+        }
+        if self.leader_gap_potential > 0.0 && self.pasac.gamma >= 1.0 {
+            return Err(invalid(
+                "leader_gap_potential",
+                "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
+            ));
+        }
         if self.decision_steps == 0 {
             return Err(invalid("decision_steps", "must be >= 1, got 0"));
         }
@@ -179,6 +200,7 @@ impl Default for TrainConfig {
             action: ActionReading::Accel,
             change_hold_s: 0.0,
             decision_steps: 1,
+            leader_gap_potential: 0.0,
         }
     }
 }
@@ -227,6 +249,8 @@ pub struct PasacEnv {
     action: ActionReading,
     hold: ChangeHold,
     decision_steps: u32,
+    /// `(lambda, gamma)` of [`TrainConfig::leader_gap_potential`]; lambda 0: no shaping.
+    potential: (f64, f64),
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -245,6 +269,7 @@ impl PasacEnv {
             action: ActionReading::Accel,
             hold: ChangeHold::new(0.0, dt),
             decision_steps: 1,
+            potential: (0.0, 0.0),
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -277,6 +302,25 @@ impl PasacEnv {
         self
     }
 
+    /// Shapes the learner's reward with the leader-gap potential of weight `lambda` at the
+    /// learner's discount `gamma` ([`TrainConfig::leader_gap_potential`]).
+    pub fn with_leader_gap_potential(mut self, lambda: f64, gamma: f64) -> Self {
+        self.potential = (lambda, gamma);
+        self
+    }
+
+    /// The potential `phi` of an observation (0 without shaping).
+    fn phi(&self, obs: &Observation) -> f64 {
+        let (lambda, gamma) = self.potential;
+        if lambda == 0.0 {
+            return 0.0;
+        }
+        let cfg = self.env.config();
+        let r = &cfg.reward;
+        let cost = r.scale(cfg.sim.dt) * r.gap_term(r.weights.w1, obs.d_p);
+        -lambda * cost / (1.0 - gamma)
+    }
+
     /// The wrapped environment.
     pub fn inner(&self) -> &LaneChangeEnv {
         &self.env
@@ -302,6 +346,7 @@ impl pasac::Environment for PasacEnv {
 
     fn step(&mut self, action: &HybridAction, next_obs: &mut [f32]) -> Result<StepOutcome> {
         let u = f64::from(action.continuous[0]);
+        let phi_before = self.phi(&self.env.observation());
         let mut reward = 0.0;
         let mut k = 0;
         let s = loop {
@@ -327,9 +372,14 @@ impl pasac::Environment for PasacEnv {
         if s.terminated || s.truncated {
             self.finished.set(self.log);
         }
+        let terminal = s.terminated && !road_end;
+        if self.potential.0 > 0.0 {
+            let phi_after = if terminal { 0.0 } else { self.phi(&s.obs) };
+            reward += self.potential.1 * phi_after - phi_before;
+        }
         Ok(StepOutcome {
             reward: (reward * self.reward_scale) as f32,
-            terminated: s.terminated && !road_end,
+            terminated: terminal,
             truncated: s.truncated || road_end,
         })
     }

@@ -185,3 +185,38 @@ fn a_policy_trained_with_decision_steps_decides_every_k_steps() {
     assert!(e.contains("decision_steps"), "{e}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
+    use lanechange_eval::env::LaneChangeEnv;
+    use lanechange_eval::train::PasacEnv;
+    use pasac::{Environment, HybridAction};
+    // The typical start with its slow leader 15 m ahead: inside d_safe = 25 m.
+    let env: EnvConfig =
+        toml::from_str("[scenario]\nstart = \"typical\"\n[scenario.leader]\ngap = 15.0\n").unwrap();
+    let seed = 5;
+    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
+    let mut shaped = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true)
+        .with_leader_gap_potential(1.0, 0.95);
+    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+    plain.reset(Some(seed), &mut o).unwrap();
+    shaped.reset(Some(seed), &mut o).unwrap();
+    let action = HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
+    // phi(d) = -lambda * scale * w1 * max(0, d_safe - d) / (1 - gamma): scale 4.45 /s * 0.1 s,
+    // w1 0.5, d_safe 25 (the defaults).
+    let phi = |d: f64| -0.445 * 0.5 * (25.0 - d).max(0.0) / 0.05;
+    for _ in 0..3 {
+        let d0 = shaped.inner().observation().d_p;
+        assert!(d0 < 25.0, "{d0}");
+        let p = plain.step(&action, &mut next).unwrap();
+        let s = shaped.step(&action, &mut next).unwrap();
+        let d1 = shaped.inner().observation().d_p;
+        let by_hand = 0.95 * phi(d1) - phi(d0);
+        assert!(
+            (f64::from(s.reward - p.reward) - by_hand).abs() < 1e-3,
+            "{} - {} vs {by_hand}",
+            s.reward,
+            p.reward
+        );
+    }
+}
