@@ -239,7 +239,7 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_t16_and_t11_at_150k() {
         n += 1;
     }
     // Round 1's t01-t12, round 2's t13-t24 and round 3's t25 on.
-    assert_eq!(n, 31);
+    assert_eq!(n, 32);
     // Each tuned config is its trial at 150,000 steps; only the checkpoint interval may differ.
     for (tuned, trial) in [
         ("tuned.toml", "tuning/t16-t11-warm-discrete.toml"),
