@@ -225,7 +225,7 @@ fn learner_fields_config_lists_every_learner_field_at_its_default() {
 }
 
 #[test]
-fn tuning_configs_parse_validate_and_the_tuned_ones_are_t16_and_t11_at_150k() {
+fn tuning_configs_parse_validate_and_the_tuned_ones_are_their_trials() {
     let dir = format!("{}/configs/tuning", env!("CARGO_MANIFEST_DIR"));
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
@@ -240,13 +240,16 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_t16_and_t11_at_150k() {
     }
     // Round 1's t01-t12, round 2's t13-t24 and round 3's t25 on.
     assert_eq!(n, 32);
-    // Each tuned config is its trial at 150,000 steps; only the checkpoint interval may differ.
-    for (tuned, trial) in [
-        ("tuned.toml", "tuning/t16-t11-warm-discrete.toml"),
-        ("tuned-round1.toml", "tuning/t11-t10-hold3.toml"),
+    // Each tuned config is its trial at its steps (round 3's within Table 2's 300,000
+    // environment steps); only the checkpoint interval may differ.
+    for (tuned, trial, steps) in [
+        ("tuned.toml", "tuning/t27-t26-gamma0.97.toml", 100_000),
+        ("tuned-round2.toml", "tuning/t16-t11-warm-discrete.toml", 150_000),
+        ("tuned-round1.toml", "tuning/t11-t10-hold3.toml", 150_000),
     ] {
         let (tuned, trial) = (load(tuned), load(trial));
-        assert_eq!(tuned.steps, 150_000);
+        assert_eq!(tuned.steps, steps);
+        assert!(tuned.steps * u64::from(tuned.decision_steps) <= 300_000);
         assert_eq!(
             TrainConfig {
                 steps: trial.steps,
