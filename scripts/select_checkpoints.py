@@ -7,7 +7,7 @@ episodes unless --episodes), the one with the highest mean reward is copied to
 `selected.pasac` beside them (so its `train_config.json` still travels with it), and
 `selection.csv` records every checkpoint's validation reward and which was chosen.
 
-    python3 scripts/select_checkpoints.py checkpoints/tuned-r2/seed*/
+    python3 scripts/select_checkpoints.py --episodes 60 checkpoints/tuned-r3/seed*/
 """
 
 import argparse
