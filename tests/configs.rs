@@ -243,11 +243,11 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_their_trials() {
     // Each tuned config is its trial at its steps (round 3's within Table 2's 300,000
     // environment steps); only the checkpoint interval may differ.
     for (tuned, trial, steps) in [
-        ("tuned.toml", "tuning/t27-t26-gamma0.97.toml", 100_000),
+        ("tuned.toml", "tuning/t16-t11-warm-discrete.toml", 150_000),
         (
-            "tuned-round2.toml",
-            "tuning/t16-t11-warm-discrete.toml",
-            150_000,
+            "tuned-round3.toml",
+            "tuning/t27-t26-gamma0.97.toml",
+            100_000,
         ),
         ("tuned-round1.toml", "tuning/t11-t10-hold3.toml", 150_000),
     ] {

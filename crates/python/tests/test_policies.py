@@ -87,6 +87,26 @@ def test_tuned_pasac_from_python_gives_compares_episodes(table3, root, density):
         policy.act_batch(np.stack([state, state]))
 
 
+def test_a_policy_deciding_every_3_steps_gives_compares_episodes(root):
+    # Round 3's row decides every 3 steps (decision_steps in its train_config.json): from
+    # Python it holds each decision as compare did (results/tuned-round3/).
+    data = json.loads((root / "results" / "tuned-round3" / "results.json").read_text())
+    env_cfg, episodes = data["settings"]["env"], data["episodes"]
+    ckpt = min(e["checkpoint"] for e in episodes if e["controller"] == "pasac-tuned-r3")
+    rows = [
+        e for e in episodes
+        if e["controller"] == "pasac-tuned-r3" and e["density"] == 0.11 and e["checkpoint"] == ckpt
+    ][:10]
+    assert len(rows) == 10
+    env = lanechange.LaneChangeEnv(env_cfg, density=0.11)
+    policy = lanechange.PasacPolicy.load(root / ckpt)
+    check(rows, env, policy)
+    check(rows[:2], env, pickle.loads(pickle.dumps(policy)))
+    state = env.reset(seed=1)[1]["state"]
+    with pytest.raises(ValueError, match="decision_steps"):
+        policy.act_batch(np.stack([state, state]))
+
+
 def test_batched_policies_match_the_single_ones(root):
     vec = lanechange.LaneChangeVectorEnv(6)
     obs, info = vec.reset(seed=20)

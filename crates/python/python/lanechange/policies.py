@@ -104,8 +104,9 @@ class PasacPolicy:
         return cls(_lanechange.PasacCore.load(os.fspath(p), env_config_json(config)))
 
     def reset(self) -> None:
-        """Starts an episode: forgets the last lane change, for a policy trained with a hold
-        after lane changes (``change_hold_s``); otherwise the policy keeps no state."""
+        """Starts an episode: forgets the last lane change and the decision in progress, for a
+        policy trained with a hold after lane changes (``change_hold_s``) or deciding every few
+        steps (``decision_steps``); otherwise the policy keeps no state."""
         self._core.reset()
 
     def act(self, state: StateLike) -> tuple[int, np.ndarray]:
