@@ -28,8 +28,8 @@
 //! cargo run --release --example calibrate                 # writes results/calibration.csv
 //! ```
 //!
-//! Every other field is the default `EnvConfig` (safety checks on). RESULTS.md, "Calibration",
-//! discusses the table.
+//! Every other field is the default `EnvConfig` (safety checks on). results/README.md,
+//! "Calibration on the MPC", discusses the table.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

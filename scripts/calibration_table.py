@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The calibration sweep (`results/calibration.csv`, from `cargo run --release --example calibrate`)
-as the Markdown table RESULTS.md quotes, best score first within each block, the check rows at
-the other densities last:
+as the Markdown table results/README.md quotes, best score first within each block, the check rows
+at the other densities last:
 
     python3 scripts/calibration_table.py results/calibration.csv
 

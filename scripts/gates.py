@@ -4,8 +4,8 @@
 Reads a `results.json` written by `cargo run --release --example compare` and prints, for each
 density, one row per controller and PASAC checkpoint: episodes, collisions, mean speed, lane
 changes (total, per episode, most in one episode), episodes with two changes within 3 s, the pass
-rate over the initial leader, RMS jerk (mean, max, episodes above 1.5 m/s^3), the share of steps
-on which the safe-speed cap changed the command, and the mean reward. RESULTS.md quotes it:
+rate over the initial leader, RMS jerk (mean, max, episodes above 1.5 m/s^3), the share of steps on
+which the safe-speed cap changed the command, and the mean reward. results/README.md quotes it:
 
     python3 scripts/gates.py results/typical-start/results.json
     python3 scripts/gates.py results/results.json

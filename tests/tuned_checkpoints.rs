@@ -84,10 +84,10 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
 #[test]
 fn every_tuned_checkpoints_critics_value_a_change_above_keeping_10_m_behind_a_slow_leader() {
     // Round 1's seed 201, whose cold discrete head stopped trying changes, valued it 21 below
-    // keeping there and never passed (RESULTS.md, "The probe"). By hand: 10 m behind a leader
-    // 1 m/s slower with the other lane free, keeping costs 15 m of gap shortfall (0.22 a step
-    // each) until the ego has braked away the closing speed, then 0.32 a step in the speed term;
-    // a change costs 4.45 once.
+    // keeping there and never passed (results/README.md, "The probe"). By hand: 10 m behind a
+    // leader 1 m/s slower with the other lane free, keeping costs 15 m of gap shortfall (0.22 a
+    // step each) until the ego has braked away the closing speed, then 0.32 a step in the speed
+    // term; a change costs 4.45 once.
     let env = EnvConfig::default();
     for ckpt in tuned_checkpoints() {
         let mut pasac = PasacController::load(&ckpt, &env).unwrap();

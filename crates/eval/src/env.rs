@@ -30,9 +30,9 @@ pub struct EnvConfig {
     /// Warm-up, how the ego is placed, time limit. Default: the ego starts in traffic as the
     /// warm-up left it ([`StartProtocol::Traffic`]); the paper names its typical start (a leader
     /// at 12.89 m/s) for the illustrated episode, which `configs/eval/typical-start.toml`
-    /// selects. RESULTS.md, "Calibration", has the evidence. A `[scenario]` table fills what it
-    /// leaves out from this default, not from `ScenarioConfig::default()` (the simulator crate's
-    /// typical start).
+    /// selects. results/README.md, "Calibration on the MPC", has the evidence. A `[scenario]`
+    /// table fills what it leaves out from this default, not from `ScenarioConfig::default()` (the
+    /// simulator crate's typical start).
     #[serde(deserialize_with = "scenario_over_env_default")]
     pub scenario: ScenarioConfig,
     /// Reward weights and scale.
@@ -157,8 +157,9 @@ pub struct MpcSettings {
 
 impl Default for MpcSettings {
     fn default() -> Self {
-        // The paper's TLACC with the calibrated readings (RESULTS.md, "Calibration"): a terminal
-        // gap cost over 2 s, a jerk bound of 2.5 m/s³ and a 1 s leader-speed filter.
+        // The paper's TLACC with the calibrated readings (results/README.md, "Calibration on the
+        // MPC"): a terminal gap cost over 2 s, a jerk bound of 2.5 m/s³ and a 1 s leader-speed
+        // filter.
         let mut tlacc = TlaccConfig::default();
         tlacc.mpc.terminal_lookahead_s = 2.0;
         tlacc.mpc.max_jerk = 2.5;

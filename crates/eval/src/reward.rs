@@ -26,12 +26,12 @@
 //!   default: only a gap shorter than `d_safe` costs), [`GapCost::Capped`] (`min(gap, d_safe +
 //!   gap_cap)`, the reading of the first sessions, `configs/eval/capped-gaps.toml`) and
 //!   [`GapCost::Uncapped`] (eq. 15 literally, on the sensed gap). The MPC gets the same reading
-//!   ([`RewardConfig::mpc_config`], [`crate::env::Observation::mpc_states`]). RESULTS.md,
-//!   "Calibration", has the evidence for the default.
+//!   ([`RewardConfig::mpc_config`], [`crate::env::Observation::mpc_states`]).
+//!   results/README.md, "Calibration on the MPC", has the evidence for the default.
 //! - **Lane-change penalty.** `R_act` is charged on every change by default; the paper's "not
 //!   computed when the distance to the preceding vehicle satisfies the ACC spacing" is
 //!   [`RewardConfig::skip_change_penalty_at_acc_spacing`] (`d_p >= d_safe` before the change).
-//!   RESULTS.md, "Readings only the learner feels", gives the argument.
+//!   results/README.md, "Readings only the learner feels", gives the argument.
 //! - **Collision.** `R_collision = -200`, unscaled (the paper's value), on the colliding step.
 //!
 //! Differences the paper itself has between reward and MPC cost: the MPC does not cost the
@@ -71,9 +71,9 @@ pub struct RewardConfig {
     pub collision: f64,
     /// Factor on every non-collision term (and on the MPC cost) per second of simulated time: a
     /// step of `dt` is charged `scale_per_s * dt` times its raw cost. Default 4.45 /s, at which
-    /// TLACC's mean episode cost at 0.11 veh/s equals the paper's MPC cost (-38.46; RESULTS.md,
-    /// "Calibration"). The first sessions' `1 / d_safe` = 0.04 /s measured each error in units of
-    /// `d_safe` per second.
+    /// TLACC's mean episode cost at 0.11 veh/s equals the paper's MPC cost (-38.46;
+    /// results/README.md, "Calibration on the MPC"). The first sessions' `1 / d_safe` = 0.04 /s
+    /// measured each error in units of `d_safe` per second.
     pub scale_per_s: f64,
     /// How gaps to neighbours are costed.
     pub gap_cost: GapCost,

@@ -42,9 +42,9 @@ pub struct TrainConfig {
     /// Let the learner bootstrap through the road end (store it as a truncation), although the
     /// environment reports it as the end of the episode. Default `true`: the road end only closes
     /// the window the simulation observes, and the observation holds no position to predict it
-    /// from (RESULTS.md, "Readings only the learner feels"). `false` stores it as terminal, the
-    /// first sessions' reading, under which the Table 2 runs without the safety checks learned to
-    /// speed (every reward is negative, so a terminal road end rewards reaching it sooner).
+    /// from (results/README.md, "Readings only the learner feels"). `false` stores it as terminal,
+    /// the first sessions' reading, under which the Table 2 runs without the safety checks learned
+    /// to speed (every reward is negative, so a terminal road end rewards reaching it sooner).
     pub bootstrap_at_road_end: bool,
     /// Factor on every reward the learner stores (the log and the evaluation keep the
     /// environment's reward). Default 1: the rewards as they are. A scaled reward is the
