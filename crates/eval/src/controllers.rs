@@ -21,6 +21,12 @@ pub trait Controller {
     fn reset(&mut self) {}
     /// The action for `obs`.
     fn act(&mut self, obs: &Observation) -> Result<Action>;
+    /// Whether the last [`act`](Self::act) made a decision. A policy that holds its decision
+    /// over several steps returns `false` on the held ones, so that decision times (and
+    /// `results.json`'s per-episode `decisions`) count only real decisions.
+    fn decided(&self) -> bool {
+        true
+    }
 }
 
 /// The bound on the MPC's first input under `bound`: `(v_cap - v) / dt` when the simulator will
@@ -371,6 +377,8 @@ pub struct PasacController {
     decision_steps: u32,
     /// Steps since the last decision, in `0..decision_steps`.
     since_decision: u32,
+    /// Whether the last `act` decided ([`Controller::decided`]).
+    last_decided: bool,
 }
 
 impl PasacController {
@@ -457,6 +465,7 @@ impl PasacController {
             action,
             decision_steps: 1,
             since_decision: 0,
+            last_decided: true,
         })
     }
 }
@@ -474,6 +483,7 @@ impl Controller for PasacController {
     fn act(&mut self, obs: &Observation) -> Result<Action> {
         let (_, holding) = self.hold.observe(obs);
         let decide = self.since_decision == 0;
+        self.last_decided = decide;
         if decide {
             let x = obs.normalized(&self.scale);
             self.agent.act_deterministic_into(&x, &mut self.action)?;
@@ -491,6 +501,9 @@ impl Controller for PasacController {
             accel,
             change_lane: decide && self.action.discrete == 1 && !holding,
         })
+    }
+    fn decided(&self) -> bool {
+        self.last_decided
     }
 }
 

@@ -39,7 +39,10 @@ pub fn run_episode(
     let (collided, truncated) = loop {
         let t0 = Instant::now();
         let action = ctrl.act(&obs)?;
-        decision_ns.push(t0.elapsed().as_nanos() as u64);
+        let elapsed = t0.elapsed().as_nanos() as u64;
+        if ctrl.decided() {
+            decision_ns.push(elapsed);
+        }
         let step = env.step(action)?;
         obs = step.obs;
         total += step.reward;

@@ -171,11 +171,19 @@ fn a_policy_trained_with_decision_steps_decides_every_k_steps() {
                 held = (f64::from(a.continuous[0]), a.discrete);
             }
             let got = ctrl.act(&o).unwrap();
+            assert_eq!(ctrl.decided(), t % 3 == 0, "step {t}");
             let expected = (o.a_ego + held.0).clamp(env.sim.ego.a_min, env.sim.ego.a_max);
             assert_eq!(got.accel, expected, "episode {episode}, step {t}");
             assert_eq!(got.change_lane, t % 3 == 0 && held.1 == 1, "step {t}");
         }
     }
+    // Regression (session 21's note): an episode timed every call, held steps included, so
+    // `results.json`'s `decisions` and the decision-time median mixed the two. Only the
+    // decisions are timed now: steps 0, 3, 6, ... of the episode.
+    let mut lane_env = lanechange_eval::env::LaneChangeEnv::new(env, 11).unwrap();
+    let ep = lanechange_eval::runner::run_episode(&mut lane_env, &mut ctrl, 11, false).unwrap();
+    assert!(ep.steps > 100, "{}", ep.steps);
+    assert_eq!(ep.decision_ns.len(), ep.steps.div_ceil(3));
     // decision_steps 0 is refused by name.
     let bad = TrainConfig {
         decision_steps: 0,
