@@ -66,7 +66,8 @@ pub struct EpisodeResult {
     /// The episode's reward by term (their sum is `total_reward`).
     pub terms: TermSums,
     /// Wall time of each control decision, ns (for the compute-time table); steps on which the
-    /// controller held an earlier decision are not timed ([`Controller::decided`](crate::controllers::Controller::decided)).
+    /// controller held an earlier decision are not timed
+    /// ([`Controller::decided`](crate::controllers::Controller::decided)).
     pub decision_ns: Vec<u64>,
     /// The per-step trace, when recorded (for the figures).
     pub trace: Option<Vec<StepRecord>>,
