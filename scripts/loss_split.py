@@ -28,6 +28,8 @@ import json
 import os
 import statistics
 
+from tuning_table import TERMS  # the six reward terms, in results.json's order
+
 TAIL = 4
 
 
@@ -56,9 +58,6 @@ def split(run, base):
         and base[s]["reward_terms"]["leader_gap"] == 0.0
     ]
     return loss, tail, quiet
-
-
-TERMS = ["leader_gap", "follower_gap", "speed", "jerk", "lane_change", "collision"]
 
 
 def print_episode(seed, paths, base):
