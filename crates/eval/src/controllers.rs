@@ -490,7 +490,7 @@ impl Controller for PasacController {
         }
         self.since_decision = (self.since_decision + 1) % self.decision_steps;
         let u = f64::from(self.action.continuous[0]);
-        let accel = self.reading.accel(u, obs.a_ego, &self.env);
+        let accel = self.reading.accel(u, obs, &self.env);
         if !accel.is_finite() {
             return Err(EvalError::Invalid {
                 field: "pasac action",

@@ -9,7 +9,6 @@ use pasac::HybridAction;
 use crate::controllers::{Controller, PasacController};
 use crate::env::{EnvConfig, LaneChangeEnv, Observation};
 use crate::error::Result;
-use crate::train::ActionReading;
 use traffic_sim::StartProtocol;
 
 /// The empty road: no traffic (flow 0, so the warm-up leaves the road empty), the ego alone at
@@ -67,10 +66,7 @@ pub fn sweep(
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_keep = Vec::with_capacity(accels.len());
         for &a in accels {
-            let u = match reading {
-                ActionReading::Accel => a,
-                ActionReading::AccelChange { .. } => a - obs.a_ego,
-            };
+            let u = reading.action_for(a, &obs, base);
             // The greedy weights with the swept acceleration: the critics' view of "this lane
             // choice, that acceleration".
             let action = HybridAction {
@@ -148,7 +144,7 @@ pub fn behind_leader(
             q_keep,
             q_change,
             greedy_change: greedy.discrete == 1,
-            greedy_accel: pasac.action_reading().accel(u, obs.a_ego, base),
+            greedy_accel: pasac.action_reading().accel(u, &obs, base),
         });
     }
     Ok(rows)

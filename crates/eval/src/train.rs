@@ -77,11 +77,19 @@ pub struct TrainConfig {
     /// the learner stores `r + gamma phi(s') - phi(s)` with `phi(s) = -lambda c(s) / (1 -
     /// gamma)`, `c(s)` the leader-gap cost of one step at the observed gap (`phi = 0` after a
     /// terminal step). Every episode's shaped return is its return minus `phi(s_0)`, so the
-    /// order of policies under our reward is unchanged; with `lambda = 1`, `phi` is what staying
-    /// at this gap would cost for ever, so opening the gap pays at once instead of over the
-    /// seconds it takes. Default 0: none. Omitted from `train_config.json` while 0.
+    /// order of policies under our reward is unchanged; with `lambda` = [`Self::decision_steps`]
+    /// (1 for the paper's PASAC), `phi` is what staying at this gap would cost for ever, so opening
+    /// the gap pays at once instead of over the seconds it takes. Default 0: none. Omitted from
+    /// `train_config.json` while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub leader_gap_potential: f64,
+    /// Potential-based shaping of the speed error, `lambda >= 0`, added to the same `phi` as
+    /// [`Self::leader_gap_potential`]: `phi(s) -= lambda c_v(s) / (1 - gamma)` with `c_v(s)` the
+    /// speed term's cost of one step at the observed speed. Every step that brings the speed
+    /// closer to `v_safe` then pays at once what it saves for ever, where unshaped it pays a
+    /// step's worth. Default 0: none. Omitted from `train_config.json` while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub speed_potential: f64,
 }
 
 fn is_one_u32(x: &u32) -> bool {
@@ -108,6 +116,22 @@ pub enum ActionReading {
         /// The largest change per step, m/s² (> 0).
         max_change: f64,
     },
+    /// A speed loop under the learner: the command is `a_ego + u + (dt / lag_s) (gain (v_safe -
+    /// v_ego) - a_ego)`, clipped to `[a_min, a_max]`, with `u` in `[-max_change, max_change]`
+    /// m/s² per step. The loop alone (`u = 0`) is a first-order lag toward the proportional
+    /// acceleration `gain (v_safe - v_ego)`, critically damped at `4 gain lag_s = 1`. Under
+    /// [`Self::AccelChange`] every speed is held by the action 0, so the speed a learner rests at
+    /// is wherever its output crosses 0; here a learner whose output rests at `u_b` holds
+    /// `u_b lag_s / (dt gain)` m/s off `v_safe`. In TOML:
+    /// `action = { speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5 } }`.
+    SpeedLoop {
+        /// The largest learner change per step, m/s² (> 0).
+        max_change: f64,
+        /// The loop's proportional gain, (m/s²) per (m/s) (> 0).
+        gain: f64,
+        /// The loop's lag, s (>= the step `dt`).
+        lag_s: f64,
+    },
 }
 
 impl ActionReading {
@@ -119,29 +143,74 @@ impl ActionReading {
     pub fn bound(&self, env: &EnvConfig) -> (f64, f64) {
         match *self {
             Self::Accel => (env.sim.ego.a_min, env.sim.ego.a_max),
-            Self::AccelChange { max_change } => (-max_change, max_change),
+            Self::AccelChange { max_change } | Self::SpeedLoop { max_change, .. } => {
+                (-max_change, max_change)
+            }
         }
     }
 
-    /// The acceleration commanded for the learner's action `u` when the ego accelerates at
-    /// `a_ego`, m/s².
-    pub fn accel(&self, u: f64, a_ego: f64, env: &EnvConfig) -> f64 {
+    /// The loop's part of the command's change at `obs` (0 but for [`Self::SpeedLoop`]), m/s².
+    fn feedback(&self, obs: &Observation, env: &EnvConfig) -> f64 {
+        match *self {
+            Self::SpeedLoop { gain, lag_s, .. } => {
+                let target = gain * (env.reward.weights.v_safe - obs.v_ego);
+                env.sim.dt / lag_s * (target - obs.a_ego)
+            }
+            Self::Accel | Self::AccelChange { .. } => 0.0,
+        }
+    }
+
+    /// The acceleration commanded for the learner's action `u` at `obs`, m/s².
+    pub fn accel(&self, u: f64, obs: &Observation, env: &EnvConfig) -> f64 {
+        let (lo, hi) = (env.sim.ego.a_min, env.sim.ego.a_max);
         match self {
             Self::Accel => u,
-            Self::AccelChange { .. } => (a_ego + u).clamp(env.sim.ego.a_min, env.sim.ego.a_max),
+            Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
+                (obs.a_ego + u + self.feedback(obs, env)).clamp(lo, hi)
+            }
         }
     }
 
-    fn validate(&self) -> Result<()> {
-        if let Self::AccelChange { max_change } = *self
-            && !(max_change.is_finite() && max_change > 0.0)
-        {
-            return Err(invalid(
-                "action.accel_change.max_change",
-                format!("must be finite and > 0, got {max_change}"),
-            ));
+    /// The learner's action that commands `accel` at `obs` (the inverse of [`Self::accel`]
+    /// inside its clipping; it may lie outside [`Self::bound`]).
+    pub fn action_for(&self, accel: f64, obs: &Observation, env: &EnvConfig) -> f64 {
+        match self {
+            Self::Accel => accel,
+            Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
+                accel - obs.a_ego - self.feedback(obs, env)
+            }
         }
-        Ok(())
+    }
+
+    fn validate(&self, dt: f64) -> Result<()> {
+        let positive = |field: &'static str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be finite and > 0, got {x}")))
+            }
+        };
+        match *self {
+            Self::Accel => Ok(()),
+            Self::AccelChange { max_change } => {
+                positive("action.accel_change.max_change", max_change)
+            }
+            Self::SpeedLoop {
+                max_change,
+                gain,
+                lag_s,
+            } => {
+                positive("action.speed_loop.max_change", max_change)?;
+                positive("action.speed_loop.gain", gain)?;
+                if !(lag_s.is_finite() && lag_s >= dt) {
+                    return Err(invalid(
+                        "action.speed_loop.lag_s",
+                        format!("must be finite and >= the step dt = {dt} s, got {lag_s}"),
+                    ));
+                }
+                Ok(())
+            }
+        }
     }
 }
 
@@ -168,22 +237,27 @@ impl TrainConfig {
                 format!("must be finite and >= 0, got {}", self.change_hold_s),
             ));
         }
-        if !(self.leader_gap_potential.is_finite() && self.leader_gap_potential >= 0.0) {
-            return Err(invalid(
-                "leader_gap_potential",
-                format!("must be finite and >= 0, got {}", self.leader_gap_potential),
-            ));
-        }
-        if self.leader_gap_potential > 0.0 && self.pasac.gamma >= 1.0 {
-            return Err(invalid(
-                "leader_gap_potential",
-                "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
-            ));
+        for (field, lambda) in [
+            ("leader_gap_potential", self.leader_gap_potential),
+            ("speed_potential", self.speed_potential),
+        ] {
+            if !(lambda.is_finite() && lambda >= 0.0) {
+                return Err(invalid(
+                    field,
+                    format!("must be finite and >= 0, got {lambda}"),
+                ));
+            }
+            if lambda > 0.0 && self.pasac.gamma >= 1.0 {
+                return Err(invalid(
+                    field,
+                    "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
+                ));
+            }
         }
         if self.decision_steps == 0 {
             return Err(invalid("decision_steps", "must be >= 1, got 0"));
         }
-        self.action.validate()
+        self.action.validate(self.env.sim.dt)
     }
 }
 
@@ -201,6 +275,7 @@ impl Default for TrainConfig {
             change_hold_s: 0.0,
             decision_steps: 1,
             leader_gap_potential: 0.0,
+            speed_potential: 0.0,
         }
     }
 }
@@ -231,6 +306,20 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     }
 }
 
+/// The weights of the shaping potential and the discount it is taken at.
+#[derive(Debug, Default, Clone, Copy)]
+struct Potential {
+    leader_gap: f64,
+    speed: f64,
+    gamma: f64,
+}
+
+impl Potential {
+    fn shapes(&self) -> bool {
+        self.leader_gap > 0.0 || self.speed > 0.0
+    }
+}
+
 /// What the adapter saw of the episode in progress, for the log row.
 #[derive(Debug, Default, Clone, Copy)]
 struct EpisodeLog {
@@ -249,8 +338,9 @@ pub struct PasacEnv {
     action: ActionReading,
     hold: ChangeHold,
     decision_steps: u32,
-    /// `(lambda, gamma)` of [`TrainConfig::leader_gap_potential`]; lambda 0: no shaping.
-    potential: (f64, f64),
+    /// The shaping potential ([`TrainConfig::leader_gap_potential`],
+    /// [`TrainConfig::speed_potential`]); all weights 0: no shaping.
+    potential: Potential,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -269,7 +359,7 @@ impl PasacEnv {
             action: ActionReading::Accel,
             hold: ChangeHold::new(0.0, dt),
             decision_steps: 1,
-            potential: (0.0, 0.0),
+            potential: Potential::default(),
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -305,20 +395,31 @@ impl PasacEnv {
     /// Shapes the learner's reward with the leader-gap potential of weight `lambda` at the
     /// learner's discount `gamma` ([`TrainConfig::leader_gap_potential`]).
     pub fn with_leader_gap_potential(mut self, lambda: f64, gamma: f64) -> Self {
-        self.potential = (lambda, gamma);
+        self.potential.leader_gap = lambda;
+        self.potential.gamma = gamma;
+        self
+    }
+
+    /// Shapes the learner's reward with the speed-error potential of weight `lambda` at the
+    /// learner's discount `gamma` ([`TrainConfig::speed_potential`]).
+    pub fn with_speed_potential(mut self, lambda: f64, gamma: f64) -> Self {
+        self.potential.speed = lambda;
+        self.potential.gamma = gamma;
         self
     }
 
     /// The potential `phi` of an observation (0 without shaping).
     fn phi(&self, obs: &Observation) -> f64 {
-        let (lambda, gamma) = self.potential;
-        if lambda == 0.0 {
+        let p = self.potential;
+        if !p.shapes() {
             return 0.0;
         }
         let cfg = self.env.config();
         let r = &cfg.reward;
-        let cost = r.scale(cfg.sim.dt) * r.gap_term(r.weights.w1, obs.d_p);
-        -lambda * cost / (1.0 - gamma)
+        let w = &r.weights;
+        let cost = p.leader_gap * r.gap_term(w.w1, obs.d_p)
+            + p.speed * w.w3 * (obs.v_ego - w.v_safe).abs();
+        -r.scale(cfg.sim.dt) * cost / (1.0 - p.gamma)
     }
 
     /// The wrapped environment.
@@ -351,7 +452,7 @@ impl pasac::Environment for PasacEnv {
         let mut k = 0;
         let s = loop {
             let obs = self.env.observation();
-            let accel = self.action.accel(u, obs.a_ego, self.env.config());
+            let accel = self.action.accel(u, &obs, self.env.config());
             let (_, holding) = self.hold.observe(&obs);
             let s = self.env.step(Action {
                 accel,
@@ -373,9 +474,9 @@ impl pasac::Environment for PasacEnv {
             self.finished.set(self.log);
         }
         let terminal = s.terminated && !road_end;
-        if self.potential.0 > 0.0 {
+        if self.potential.shapes() {
             let phi_after = if terminal { 0.0 } else { self.phi(&s.obs) };
-            reward += self.potential.1 * phi_after - phi_before;
+            reward += self.potential.gamma * phi_after - phi_before;
         }
         Ok(StepOutcome {
             reward: (reward * self.reward_scale) as f32,

@@ -130,7 +130,7 @@ fn decision_steps_sum_k_environment_steps_into_one_transition() {
     for i in 0..k {
         let s = by_hand
             .step(Action {
-                accel: reading.accel(u, by_hand.observation().a_ego, &env),
+                accel: reading.accel(u, &by_hand.observation(), &env),
                 change_lane: i == 0,
             })
             .unwrap();
@@ -226,5 +226,116 @@ fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
             s.reward,
             p.reward
         );
+    }
+}
+
+#[test]
+fn the_speed_potential_adds_gamma_phi_next_minus_phi_by_hand() {
+    use lanechange_eval::env::LaneChangeEnv;
+    use lanechange_eval::probe::empty_road;
+    use lanechange_eval::train::PasacEnv;
+    use pasac::{Environment, HybridAction};
+    // An empty road from 12.89 m/s, the learner commanding +1 m/s² (the accel reading): the speed
+    // error shrinks each step.
+    let env = empty_road(&EnvConfig::default(), 12.89);
+    let seed = 5;
+    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
+    let mut shaped =
+        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_speed_potential(2.0, 0.9);
+    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+    plain.reset(Some(seed), &mut o).unwrap();
+    shaped.reset(Some(seed), &mut o).unwrap();
+    let mut action =
+        HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
+    action.continuous[0] = 1.0;
+    // phi(v) = -lambda * scale * w3 * |v - v_safe| / (1 - gamma): scale 4.45 /s * 0.1 s, w3 0.72,
+    // v_safe 13.89 (the defaults).
+    let phi = |v: f64| -2.0 * 0.445 * 0.72 * (v - 13.89).abs() / 0.1;
+    for _ in 0..3 {
+        let v0 = shaped.inner().observation().v_ego;
+        let p = plain.step(&action, &mut next).unwrap();
+        let s = shaped.step(&action, &mut next).unwrap();
+        let v1 = shaped.inner().observation().v_ego;
+        assert!(v1 > v0 && v1 < 13.89, "{v0} -> {v1}");
+        let by_hand = 0.9 * phi(v1) - phi(v0);
+        // Closing 0.1 m/s of error pays about 2 * 0.445 * 0.72 * 0.1 / 0.1 = 0.64 at once.
+        assert!(by_hand > 0.5, "{by_hand}");
+        assert!(
+            (f64::from(s.reward - p.reward) - by_hand).abs() < 1e-3,
+            "{} - {} vs {by_hand}",
+            s.reward,
+            p.reward
+        );
+    }
+}
+
+#[test]
+fn the_speed_loop_commands_a_ego_plus_u_plus_its_lag_toward_gain_times_the_error_by_hand() {
+    use lanechange_eval::probe::free_road_observation;
+    let env = EnvConfig::default();
+    let reading = ActionReading::SpeedLoop {
+        max_change: 0.5,
+        gain: 0.5,
+        lag_s: 0.5,
+    };
+    assert_eq!(reading.bound(&env), (-0.5, 0.5));
+    // 1 m/s below v_safe, accelerating at 0.2: the loop adds 0.1 / 0.5 * (0.5 * 1.0 - 0.2) = 0.06.
+    let obs = free_road_observation(&env, 12.89, 0.2).unwrap();
+    let a = reading.accel(0.1, &obs, &env);
+    assert!((a - 0.36).abs() < 1e-9, "{a}");
+    assert!((reading.action_for(0.36, &obs, &env) - 0.1).abs() < 1e-9);
+    // Clipped to the ego's limits like every reading.
+    assert_eq!(reading.accel(10.0, &obs, &env), env.sim.ego.a_max);
+    // Bad loops are refused by name.
+    for (action, field) in [
+        (
+            "{ speed_loop = { max_change = 0.5, gain = 0.0, lag_s = 0.5 } }",
+            "gain",
+        ),
+        (
+            "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.05 } }",
+            "lag_s",
+        ),
+        (
+            "{ speed_loop = { max_change = -1.0, gain = 0.5, lag_s = 0.5 } }",
+            "max_change",
+        ),
+    ] {
+        let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+    }
+}
+
+#[test]
+fn the_speed_loop_alone_settles_on_the_set_speed_from_either_side() {
+    use lanechange_eval::env::{Action, LaneChangeEnv};
+    use lanechange_eval::probe::empty_road;
+    // gain 0.5 /s, lag 0.5 s: critically damped (4 * 0.5 * 0.5 = 1) at omega = 1 rad/s, so a 1
+    // m/s error is (1 + t) e^-t of itself after t s: 0.05 m/s after 6 s, 5e-4 after 10 s.
+    let reading = ActionReading::SpeedLoop {
+        max_change: 0.5,
+        gain: 0.5,
+        lag_s: 0.5,
+    };
+    for from in [12.89, 14.89] {
+        let cfg = empty_road(&EnvConfig::default(), from);
+        let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
+        env.reset(1).unwrap();
+        let mut worst_after_8s: f64 = 0.0;
+        for step in 0..150 {
+            let obs = env.observation();
+            let accel = reading.accel(0.0, &obs, &cfg);
+            let s = env
+                .step(Action {
+                    accel,
+                    change_lane: false,
+                })
+                .unwrap();
+            if step >= 80 {
+                worst_after_8s = worst_after_8s.max((s.obs.v_ego - 13.89).abs());
+            }
+        }
+        assert!(worst_after_8s < 0.1, "from {from}: {worst_after_8s}");
     }
 }
