@@ -90,6 +90,12 @@ pub struct TrainConfig {
     /// step's worth. Default 0: none. Omitted from `train_config.json` while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub speed_potential: f64,
+    /// Potential-based shaping of the gap to the follower in the ego's lane, `lambda >= 0`, added
+    /// to the same `phi`: `phi(s) -= lambda c_f(s) / (1 - gamma)` with `c_f(s)` the follower-gap
+    /// cost of one step at the observed gap. Default 0: none. Omitted from `train_config.json`
+    /// while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub follower_gap_potential: f64,
 }
 
 fn is_one_u32(x: &u32) -> bool {
@@ -240,6 +246,7 @@ impl TrainConfig {
         for (field, lambda) in [
             ("leader_gap_potential", self.leader_gap_potential),
             ("speed_potential", self.speed_potential),
+            ("follower_gap_potential", self.follower_gap_potential),
         ] {
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(invalid(
@@ -276,6 +283,7 @@ impl Default for TrainConfig {
             decision_steps: 1,
             leader_gap_potential: 0.0,
             speed_potential: 0.0,
+            follower_gap_potential: 0.0,
         }
     }
 }
@@ -311,12 +319,13 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
 struct Potential {
     leader_gap: f64,
     speed: f64,
+    follower_gap: f64,
     gamma: f64,
 }
 
 impl Potential {
     fn shapes(&self) -> bool {
-        self.leader_gap > 0.0 || self.speed > 0.0
+        self.leader_gap > 0.0 || self.speed > 0.0 || self.follower_gap > 0.0
     }
 }
 
@@ -408,6 +417,14 @@ impl PasacEnv {
         self
     }
 
+    /// Shapes the learner's reward with the follower-gap potential of weight `lambda` at the
+    /// learner's discount `gamma` ([`TrainConfig::follower_gap_potential`]).
+    pub fn with_follower_gap_potential(mut self, lambda: f64, gamma: f64) -> Self {
+        self.potential.follower_gap = lambda;
+        self.potential.gamma = gamma;
+        self
+    }
+
     /// The potential `phi` of an observation (0 without shaping).
     fn phi(&self, obs: &Observation) -> f64 {
         let p = self.potential;
@@ -418,7 +435,8 @@ impl PasacEnv {
         let r = &cfg.reward;
         let w = &r.weights;
         let cost = p.leader_gap * r.gap_term(w.w1, obs.d_p)
-            + p.speed * w.w3 * (obs.v_ego - w.v_safe).abs();
+            + p.speed * w.w3 * (obs.v_ego - w.v_safe).abs()
+            + p.follower_gap * r.gap_term(w.w2, obs.d_f);
         -r.scale(cfg.sim.dt) * cost / (1.0 - p.gamma)
     }
 
@@ -510,4 +528,29 @@ pub fn read_log(path: &Path) -> Result<Vec<TrainLogRow>> {
     rdr.deserialize()
         .map(|r| r.map_err(|e| invalid("train log", format!("{}: {e}", path.display()))))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_three_potentials_add_up_to_phi_by_hand() {
+        let env = LaneChangeEnv::new(EnvConfig::default(), 1).unwrap();
+        let mut obs = env.observation();
+        (obs.d_p, obs.d_f, obs.v_ego) = (15.0, 10.0, 13.0);
+        let shaped = PasacEnv::new(env, true)
+            .with_leader_gap_potential(1.0, 0.9)
+            .with_speed_potential(2.0, 0.9)
+            .with_follower_gap_potential(3.0, 0.9);
+        // Defaults: scale 0.445 a step, w1 0.5, w2 0.4, w3 0.72, d_safe 25, v_safe 13.89; only
+        // the shortfall below d_safe costs.
+        let cost = 1.0 * 0.5 * 10.0 + 2.0 * 0.72 * 0.89 + 3.0 * 0.4 * 15.0;
+        let by_hand = -0.445 * cost / 0.1;
+        assert!(
+            (shaped.phi(&obs) - by_hand).abs() < 1e-9,
+            "{}",
+            shaped.phi(&obs)
+        );
+    }
 }
