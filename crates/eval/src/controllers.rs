@@ -379,6 +379,8 @@ pub struct PasacController {
     since_decision: u32,
     /// Whether the last `act` decided ([`Controller::decided`]).
     last_decided: bool,
+    /// The potential its training reward was shaped with.
+    potential: crate::train::Potential,
 }
 
 impl PasacController {
@@ -406,7 +408,14 @@ impl PasacController {
         self.reading = cfg.action;
         self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
         self.decision_steps = cfg.decision_steps.max(1);
+        self.potential = cfg.potential();
         self
+    }
+
+    /// The potential its training reward was shaped with (none without a `train_config.json`):
+    /// its critics' values plus `phi(s)` are values under our reward.
+    pub fn potential(&self) -> crate::train::Potential {
+        self.potential
     }
 
     /// Whether the policy keeps state within an episode (a hold after a lane change, or a
@@ -466,6 +475,7 @@ impl PasacController {
             decision_steps: 1,
             since_decision: 0,
             last_decided: true,
+            potential: crate::train::Potential::default(),
         })
     }
 }

@@ -36,7 +36,8 @@ pub fn free_road_observation(base: &EnvConfig, speed: f64, accel: f64) -> Result
 pub struct SweepRow {
     /// Ego speed, m/s.
     pub speed: f64,
-    /// `V(s)` on the free road with `a_ego = 0`.
+    /// `V(s)` on the free road with `a_ego = 0` (under our reward: plus the training potential
+    /// `phi(s)` of a shaped learner, [`PasacController::potential`]).
     pub value: f32,
     /// `min_i Q_i(s, (w, a))` at each acceleration `a` of the sweep, with `w` the greedy
     /// policy's discrete weights there (its lane choice).
@@ -62,7 +63,9 @@ pub fn sweep(
         let obs = free_road_observation(base, v, 0.0)?;
         let x = obs.normalized(pasac.obs_scale());
         let reading = pasac.action_reading();
-        let value = pasac.agent_mut().state_value(&x)?;
+        // A shaped learner's critics hold Q - phi: phi added back reads them under our reward.
+        let phi = pasac.potential().phi(&obs, base) as f32;
+        let value = pasac.agent_mut().state_value(&x)? + phi;
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_keep = Vec::with_capacity(accels.len());
         for &a in accels {
@@ -74,7 +77,7 @@ pub fn sweep(
                 ..greedy.clone()
             };
             pasac.agent_mut().q_values_into(&x, &action, &mut q)?;
-            q_keep.push(q.iter().copied().fold(f32::INFINITY, f32::min));
+            q_keep.push(q.iter().copied().fold(f32::INFINITY, f32::min) + phi);
         }
         let greedy_env = pasac.act(&obs)?;
         rows.push(SweepRow {
@@ -93,7 +96,8 @@ pub fn sweep(
 pub struct LaneDecisionRow {
     /// Gap to the slow leader, m.
     pub gap: f64,
-    /// `min_i Q_i` of keeping the lane with the greedy acceleration.
+    /// `min_i Q_i` of keeping the lane with the greedy acceleration (plus `phi(s)` for a shaped
+    /// learner, as [`SweepRow::value`]).
     pub q_keep: f32,
     /// `min_i Q_i` of asking to change with the same acceleration.
     pub q_change: f32,
@@ -125,6 +129,7 @@ pub fn behind_leader(
             ..free
         };
         let x = obs.normalized(pasac.obs_scale());
+        let phi = pasac.potential().phi(&obs, base) as f32;
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_of = |discrete: usize| -> Result<f32> {
             let mut weights = vec![0.0; greedy.weights.len()];
@@ -135,7 +140,7 @@ pub fn behind_leader(
                 continuous: greedy.continuous.clone(),
             };
             pasac.agent_mut().q_values_into(&x, &action, &mut q)?;
-            Ok(q.iter().copied().fold(f32::INFINITY, f32::min))
+            Ok(q.iter().copied().fold(f32::INFINITY, f32::min) + phi)
         };
         let (q_keep, q_change) = (q_of(0)?, q_of(1)?);
         let u = f64::from(greedy.continuous[0]);

@@ -96,6 +96,16 @@ pub struct TrainConfig {
     /// while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub follower_gap_potential: f64,
+    /// A cost on the learner's command above the safe-speed cap, `lambda >= 0`: the learner
+    /// stores `r - lambda scale(dt) excess` at each step, `excess = max(0, v + a dt - cap) / dt`
+    /// the acceleration the cap cut off, m/s² (0 without a cap). The cap overrides any command
+    /// above it, so the critics' Q is flat there and the actor's gradient cannot point below the
+    /// cap: a learner riding the cap behind a slow leader stays there. The cost points it to the
+    /// cap. Every executed behaviour stays reachable at no cost (by commanding what is executed),
+    /// so the best behaviour under our reward is unchanged. Default 0: none. Omitted from
+    /// `train_config.json` while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub cap_excess_cost: f64,
 }
 
 fn is_one_u32(x: &u32) -> bool {
@@ -225,6 +235,16 @@ fn is_one(x: &f64) -> bool {
 }
 
 impl TrainConfig {
+    /// The potential the learner's reward is shaped with.
+    pub fn potential(&self) -> Potential {
+        Potential {
+            leader_gap: self.leader_gap_potential,
+            speed: self.speed_potential,
+            follower_gap: self.follower_gap_potential,
+            gamma: f64::from(self.pasac.gamma),
+        }
+    }
+
     /// Checks every field (the environment's and the learner's included).
     pub fn validate(&self) -> Result<()> {
         self.env.validate()?;
@@ -247,6 +267,7 @@ impl TrainConfig {
             ("leader_gap_potential", self.leader_gap_potential),
             ("speed_potential", self.speed_potential),
             ("follower_gap_potential", self.follower_gap_potential),
+            ("cap_excess_cost", self.cap_excess_cost),
         ] {
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(invalid(
@@ -254,7 +275,7 @@ impl TrainConfig {
                     format!("must be finite and >= 0, got {lambda}"),
                 ));
             }
-            if lambda > 0.0 && self.pasac.gamma >= 1.0 {
+            if lambda > 0.0 && self.pasac.gamma >= 1.0 && field != "cap_excess_cost" {
                 return Err(invalid(
                     field,
                     "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
@@ -284,6 +305,7 @@ impl Default for TrainConfig {
             leader_gap_potential: 0.0,
             speed_potential: 0.0,
             follower_gap_potential: 0.0,
+            cap_excess_cost: 0.0,
         }
     }
 }
@@ -314,18 +336,39 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     }
 }
 
-/// The weights of the shaping potential and the discount it is taken at.
-#[derive(Debug, Default, Clone, Copy)]
-struct Potential {
-    leader_gap: f64,
-    speed: f64,
-    follower_gap: f64,
-    gamma: f64,
+/// The potential a learner's reward was shaped with ([`TrainConfig::leader_gap_potential`],
+/// [`TrainConfig::speed_potential`], [`TrainConfig::follower_gap_potential`]): its critics learn
+/// `Q(s, a) - phi(s)`, so `phi` added back gives the value under our reward.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+pub struct Potential {
+    /// Weight of the leader-gap cost.
+    pub leader_gap: f64,
+    /// Weight of the speed-error cost.
+    pub speed: f64,
+    /// Weight of the follower-gap cost.
+    pub follower_gap: f64,
+    /// The learner's discount per decision.
+    pub gamma: f64,
 }
 
 impl Potential {
-    fn shapes(&self) -> bool {
+    /// Whether any weight is non-zero.
+    pub fn shapes(&self) -> bool {
         self.leader_gap > 0.0 || self.speed > 0.0 || self.follower_gap > 0.0
+    }
+
+    /// `phi(obs) = -(sum of the weighted one-step costs at obs) / (1 - gamma)` under `env`'s
+    /// reward (0 without shaping).
+    pub fn phi(&self, obs: &Observation, env: &EnvConfig) -> f64 {
+        if !self.shapes() {
+            return 0.0;
+        }
+        let r = &env.reward;
+        let w = &r.weights;
+        let cost = self.leader_gap * r.gap_term(w.w1, obs.d_p)
+            + self.speed * w.w3 * (obs.v_ego - w.v_safe).abs()
+            + self.follower_gap * r.gap_term(w.w2, obs.d_f);
+        -r.scale(env.sim.dt) * cost / (1.0 - self.gamma)
     }
 }
 
@@ -347,9 +390,10 @@ pub struct PasacEnv {
     action: ActionReading,
     hold: ChangeHold,
     decision_steps: u32,
-    /// The shaping potential ([`TrainConfig::leader_gap_potential`],
-    /// [`TrainConfig::speed_potential`]); all weights 0: no shaping.
+    /// The shaping potential; all weights 0: no shaping.
     potential: Potential,
+    /// [`TrainConfig::cap_excess_cost`].
+    cap_excess_cost: f64,
     seed: u64,
     log: EpisodeLog,
     /// The last finished episode, shared with the training callback (which cannot borrow the
@@ -369,6 +413,7 @@ impl PasacEnv {
             hold: ChangeHold::new(0.0, dt),
             decision_steps: 1,
             potential: Potential::default(),
+            cap_excess_cost: 0.0,
             seed: 0,
             log: EpisodeLog::default(),
             finished: Rc::default(),
@@ -401,43 +446,34 @@ impl PasacEnv {
         self
     }
 
-    /// Shapes the learner's reward with the leader-gap potential of weight `lambda` at the
-    /// learner's discount `gamma` ([`TrainConfig::leader_gap_potential`]).
-    pub fn with_leader_gap_potential(mut self, lambda: f64, gamma: f64) -> Self {
-        self.potential.leader_gap = lambda;
-        self.potential.gamma = gamma;
+    /// Shapes the learner's reward with `potential` ([`TrainConfig::potential`]).
+    pub fn with_potential(mut self, potential: Potential) -> Self {
+        self.potential = potential;
         self
     }
 
-    /// Shapes the learner's reward with the speed-error potential of weight `lambda` at the
-    /// learner's discount `gamma` ([`TrainConfig::speed_potential`]).
-    pub fn with_speed_potential(mut self, lambda: f64, gamma: f64) -> Self {
-        self.potential.speed = lambda;
-        self.potential.gamma = gamma;
+    /// Charges the learner `lambda` per m/s² of command above the safe-speed cap
+    /// ([`TrainConfig::cap_excess_cost`]).
+    pub fn with_cap_excess_cost(mut self, lambda: f64) -> Self {
+        self.cap_excess_cost = lambda;
         self
     }
 
-    /// Shapes the learner's reward with the follower-gap potential of weight `lambda` at the
-    /// learner's discount `gamma` ([`TrainConfig::follower_gap_potential`]).
-    pub fn with_follower_gap_potential(mut self, lambda: f64, gamma: f64) -> Self {
-        self.potential.follower_gap = lambda;
-        self.potential.gamma = gamma;
-        self
+    /// What [`TrainConfig::cap_excess_cost`] charges for commanding `accel` at `obs`.
+    fn cap_excess(&self, obs: &Observation, accel: f64) -> f64 {
+        let cfg = self.env.config();
+        let dt = cfg.sim.dt;
+        let Some(cap) = obs.speed_cap.filter(|_| self.cap_excess_cost > 0.0) else {
+            return 0.0;
+        };
+        let a = accel.clamp(cfg.sim.ego.a_min, cfg.sim.ego.a_max);
+        let excess = ((obs.v_ego + a * dt).max(0.0) - cap.max(0.0)).max(0.0) / dt;
+        self.cap_excess_cost * cfg.reward.scale(dt) * excess
     }
 
     /// The potential `phi` of an observation (0 without shaping).
     fn phi(&self, obs: &Observation) -> f64 {
-        let p = self.potential;
-        if !p.shapes() {
-            return 0.0;
-        }
-        let cfg = self.env.config();
-        let r = &cfg.reward;
-        let w = &r.weights;
-        let cost = p.leader_gap * r.gap_term(w.w1, obs.d_p)
-            + p.speed * w.w3 * (obs.v_ego - w.v_safe).abs()
-            + p.follower_gap * r.gap_term(w.w2, obs.d_f);
-        -r.scale(cfg.sim.dt) * cost / (1.0 - p.gamma)
+        self.potential.phi(obs, self.env.config())
     }
 
     /// The wrapped environment.
@@ -471,12 +507,13 @@ impl pasac::Environment for PasacEnv {
         let s = loop {
             let obs = self.env.observation();
             let accel = self.action.accel(u, &obs, self.env.config());
+            let excess_cost = self.cap_excess(&obs, accel);
             let (_, holding) = self.hold.observe(&obs);
             let s = self.env.step(Action {
                 accel,
                 change_lane: k == 0 && action.discrete == 1 && !holding,
             })?;
-            reward += s.reward;
+            reward += s.reward - excess_cost;
             self.log.reward += s.reward;
             self.log.steps += 1;
             k += 1;
@@ -539,10 +576,12 @@ mod tests {
         let env = LaneChangeEnv::new(EnvConfig::default(), 1).unwrap();
         let mut obs = env.observation();
         (obs.d_p, obs.d_f, obs.v_ego) = (15.0, 10.0, 13.0);
-        let shaped = PasacEnv::new(env, true)
-            .with_leader_gap_potential(1.0, 0.9)
-            .with_speed_potential(2.0, 0.9)
-            .with_follower_gap_potential(3.0, 0.9);
+        let shaped = PasacEnv::new(env, true).with_potential(Potential {
+            leader_gap: 1.0,
+            speed: 2.0,
+            follower_gap: 3.0,
+            gamma: 0.9,
+        });
         // Defaults: scale 0.445 a step, w1 0.5, w2 0.4, w3 0.72, d_safe 25, v_safe 13.89; only
         // the shortfall below d_safe costs.
         let cost = 1.0 * 0.5 * 10.0 + 2.0 * 0.72 * 0.89 + 3.0 * 0.4 * 15.0;
@@ -552,5 +591,22 @@ mod tests {
             "{}",
             shaped.phi(&obs)
         );
+    }
+
+    #[test]
+    fn the_cap_excess_cost_charges_the_acceleration_the_cap_cuts_off_by_hand() {
+        let env = LaneChangeEnv::new(EnvConfig::default(), 1).unwrap();
+        let mut obs = env.observation();
+        (obs.v_ego, obs.speed_cap) = (13.0, Some(13.05));
+        let charged = PasacEnv::new(env, true).with_cap_excess_cost(2.0);
+        // +1 m/s² would reach 13.1 m/s in 0.1 s; the cap keeps 13.05, cutting off 0.5 m/s²:
+        // 2 * 0.445 * 0.5.
+        assert!((charged.cap_excess(&obs, 1.0) - 0.445).abs() < 1e-9);
+        // A command the cap lets through, and any command without a cap, cost nothing; a command
+        // beyond a_max is charged as the clipped one the ego receives (2.6 m/s²: 2.1 cut off).
+        assert_eq!(charged.cap_excess(&obs, 0.4), 0.0);
+        assert!((charged.cap_excess(&obs, 9.0) - 2.0 * 0.445 * 2.1).abs() < 1e-9);
+        obs.speed_cap = None;
+        assert_eq!(charged.cap_excess(&obs, 1.0), 0.0);
     }
 }

@@ -4,7 +4,7 @@
 
 use lanechange_eval::controllers::{Controller, PasacController};
 use lanechange_eval::env::{EnvConfig, OBS_DIM, ObsReading, ObsScale, Observation};
-use lanechange_eval::train::{ActionReading, TrainConfig, learner_action_space};
+use lanechange_eval::train::{ActionReading, Potential, TrainConfig, learner_action_space};
 use pasac::{Agent, Device, PasacConfig};
 
 fn observation() -> Observation {
@@ -204,8 +204,12 @@ fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
         toml::from_str("[scenario]\nstart = \"typical\"\n[scenario.leader]\ngap = 15.0\n").unwrap();
     let seed = 5;
     let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
-    let mut shaped = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true)
-        .with_leader_gap_potential(1.0, 0.95);
+    let mut shaped =
+        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(Potential {
+            leader_gap: 1.0,
+            gamma: 0.95,
+            ..Potential::default()
+        });
     let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
     plain.reset(Some(seed), &mut o).unwrap();
     shaped.reset(Some(seed), &mut o).unwrap();
@@ -241,7 +245,11 @@ fn the_speed_potential_adds_gamma_phi_next_minus_phi_by_hand() {
     let seed = 5;
     let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
     let mut shaped =
-        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_speed_potential(2.0, 0.9);
+        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(Potential {
+            speed: 2.0,
+            gamma: 0.9,
+            ..Potential::default()
+        });
     let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
     plain.reset(Some(seed), &mut o).unwrap();
     shaped.reset(Some(seed), &mut o).unwrap();
@@ -338,4 +346,38 @@ fn the_speed_loop_alone_settles_on_the_set_speed_from_either_side() {
         }
         assert!(worst_after_8s < 0.1, "from {from}: {worst_after_8s}");
     }
+}
+
+#[test]
+fn the_probe_reads_a_shaped_learners_critics_under_our_reward() {
+    use lanechange_eval::probe::{free_road_observation, sweep};
+    let root = std::env::temp_dir().join(format!("lanechange-shaped-{}", std::process::id()));
+    let env = EnvConfig::default();
+    let mut shaped = TrainConfig {
+        speed_potential: 3.0,
+        ..TrainConfig::default()
+    };
+    shaped.pasac.gamma = 0.97;
+    let path = save(&root.join("shaped"), Some(&shaped));
+    let mut plain = PasacController::load(&save(&root.join("plain"), None), &env).unwrap();
+    let mut ctrl = PasacController::load(&path, &env).unwrap();
+    assert_eq!(ctrl.potential(), shaped.potential());
+    let (a, b) = (
+        sweep(&mut ctrl, &env, &[12.89], &[0.0]).unwrap(),
+        sweep(&mut plain, &env, &[12.89], &[0.0]).unwrap(),
+    );
+    // The same agent (seed 7) both times; the shaped one's value is its critics' plus phi, which
+    // 1 m/s below the set speed is -3 * 0.445 * 0.72 * 1.0 / 0.03 = -32.04.
+    let phi = -3.0 * 0.445 * 0.72 * (13.89 - 12.89) / 0.03;
+    assert!(
+        (f64::from(a[0].value - b[0].value) - phi).abs() < 1e-3,
+        "{} vs {}",
+        a[0].value,
+        b[0].value
+    );
+    assert!((f64::from(a[0].q_keep[0] - b[0].q_keep[0]) - phi).abs() < 1e-3);
+    let obs = free_road_observation(&env, 12.89, 0.0).unwrap();
+    // gamma is an f32 (0.97 reads 0.9700000286), so phi agrees to about 1e-6 of itself.
+    assert!((shaped.potential().phi(&obs, &env) - phi).abs() < 1e-4);
+    std::fs::remove_dir_all(&root).ok();
 }

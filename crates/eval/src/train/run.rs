@@ -370,9 +370,8 @@ impl TrainRun {
             .with_action_reading(cfg.action)
             .with_change_hold(cfg.change_hold_s)
             .with_decision_steps(cfg.decision_steps)
-            .with_leader_gap_potential(cfg.leader_gap_potential, f64::from(cfg.pasac.gamma))
-            .with_speed_potential(cfg.speed_potential, f64::from(cfg.pasac.gamma))
-            .with_follower_gap_potential(cfg.follower_gap_potential, f64::from(cfg.pasac.gamma));
+            .with_potential(cfg.potential())
+            .with_cap_excess_cost(cfg.cap_excess_cost);
         let finished = env.finished.clone();
         let mut means = Means::default();
         let accel_half_range = 0.5 * (cfg.env.sim.ego.a_max - cfg.env.sim.ego.a_min);
