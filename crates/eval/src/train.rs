@@ -90,6 +90,12 @@ pub struct TrainConfig {
     /// step's worth. Default 0: none. Omitted from `train_config.json` while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub speed_potential: f64,
+    /// The speed potential's error read smooth within this width, m/s (Huber: `e^2 / (2 width)`
+    /// inside, `|e| - width / 2` outside): `|e|` has a kink at the set speed, which the shaped
+    /// critics must learn as one. Any potential leaves the order of policies unchanged. Default 0:
+    /// `|e|`, the speed term's own cost. Omitted from `train_config.json` while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub speed_potential_width: f64,
     /// Potential-based shaping of the gap to the follower in the ego's lane, `lambda >= 0`, added
     /// to the same `phi`: `phi(s) -= lambda c_f(s) / (1 - gamma)` with `c_f(s)` the follower-gap
     /// cost of one step at the observed gap. Default 0: none. Omitted from `train_config.json`
@@ -240,6 +246,7 @@ impl TrainConfig {
         Potential {
             leader_gap: self.leader_gap_potential,
             speed: self.speed_potential,
+            speed_width: self.speed_potential_width,
             follower_gap: self.follower_gap_potential,
             gamma: f64::from(self.pasac.gamma),
         }
@@ -268,6 +275,7 @@ impl TrainConfig {
             ("speed_potential", self.speed_potential),
             ("follower_gap_potential", self.follower_gap_potential),
             ("cap_excess_cost", self.cap_excess_cost),
+            ("speed_potential_width", self.speed_potential_width),
         ] {
             if !(lambda.is_finite() && lambda >= 0.0) {
                 return Err(invalid(
@@ -275,7 +283,8 @@ impl TrainConfig {
                     format!("must be finite and >= 0, got {lambda}"),
                 ));
             }
-            if lambda > 0.0 && self.pasac.gamma >= 1.0 && field != "cap_excess_cost" {
+            let is_weight = !matches!(field, "cap_excess_cost" | "speed_potential_width");
+            if lambda > 0.0 && self.pasac.gamma >= 1.0 && is_weight {
                 return Err(invalid(
                     field,
                     "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
@@ -304,6 +313,7 @@ impl Default for TrainConfig {
             decision_steps: 1,
             leader_gap_potential: 0.0,
             speed_potential: 0.0,
+            speed_potential_width: 0.0,
             follower_gap_potential: 0.0,
             cap_excess_cost: 0.0,
         }
@@ -345,6 +355,8 @@ pub struct Potential {
     pub leader_gap: f64,
     /// Weight of the speed-error cost.
     pub speed: f64,
+    /// Width of the speed error's smooth part, m/s ([`TrainConfig::speed_potential_width`]).
+    pub speed_width: f64,
     /// Weight of the follower-gap cost.
     pub follower_gap: f64,
     /// The learner's discount per decision.
@@ -366,9 +378,18 @@ impl Potential {
         let r = &env.reward;
         let w = &r.weights;
         let cost = self.leader_gap * r.gap_term(w.w1, obs.d_p)
-            + self.speed * w.w3 * (obs.v_ego - w.v_safe).abs()
+            + self.speed * w.w3 * huber(obs.v_ego - w.v_safe, self.speed_width)
             + self.follower_gap * r.gap_term(w.w2, obs.d_f);
         -r.scale(env.sim.dt) * cost / (1.0 - self.gamma)
+    }
+}
+
+/// `|e|` smoothed within `width` (`|e|` itself at width 0).
+fn huber(e: f64, width: f64) -> f64 {
+    if e.abs() < width {
+        e * e / (2.0 * width)
+    } else {
+        e.abs() - width / 2.0
     }
 }
 
@@ -576,12 +597,14 @@ mod tests {
         let env = LaneChangeEnv::new(EnvConfig::default(), 1).unwrap();
         let mut obs = env.observation();
         (obs.d_p, obs.d_f, obs.v_ego) = (15.0, 10.0, 13.0);
-        let shaped = PasacEnv::new(env, true).with_potential(Potential {
+        let mut p = Potential {
             leader_gap: 1.0,
             speed: 2.0,
             follower_gap: 3.0,
             gamma: 0.9,
-        });
+            ..Potential::default()
+        };
+        let shaped = PasacEnv::new(env, true).with_potential(p);
         // Defaults: scale 0.445 a step, w1 0.5, w2 0.4, w3 0.72, d_safe 25, v_safe 13.89; only
         // the shortfall below d_safe costs.
         let cost = 1.0 * 0.5 * 10.0 + 2.0 * 0.72 * 0.89 + 3.0 * 0.4 * 15.0;
@@ -591,6 +614,18 @@ mod tests {
             "{}",
             shaped.phi(&obs)
         );
+        // Smoothed within 0.2 m/s, an error of 0.89 m/s reads 0.89 - 0.1, one of 0.1 reads 0.1^2
+        // / 0.4 = 0.025.
+        p.speed_width = 0.2;
+        let mut smooth = PasacEnv::new(LaneChangeEnv::new(EnvConfig::default(), 1).unwrap(), true)
+            .with_potential(p);
+        let by_hand = -0.445 * (cost - 2.0 * 0.72 * 0.1) / 0.1;
+        assert!((smooth.phi(&obs) - by_hand).abs() < 1e-9);
+        p.leader_gap = 0.0;
+        p.follower_gap = 0.0;
+        smooth = smooth.with_potential(p);
+        obs.v_ego = 13.99;
+        assert!((smooth.phi(&obs) + 0.445 * 2.0 * 0.72 * 0.025 / 0.1).abs() < 1e-9);
     }
 
     #[test]
