@@ -2,14 +2,18 @@
 //! the config, the environment as the learner sees it, and (in [`run`] and [`resume`]) the loop,
 //! its CSV log, its checkpoints and its training states.
 
+mod reading;
 mod resume;
 mod run;
+mod shaping;
 
+pub use reading::ActionReading;
 pub use resume::{config_differences, resume_config};
 pub use run::{
     DEFAULT_STATE_EVERY, Progress, StateOptions, StepControl, TrainOutcome, TrainRun, train,
     train_until, train_with,
 };
+pub use shaping::Potential;
 
 use std::cell::Cell;
 use std::path::Path;
@@ -122,120 +126,6 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
-/// What the learner's continuous action means. Only the learner sees it: the environment is
-/// always commanded an acceleration.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum ActionReading {
-    /// The acceleration itself, in `[a_min, a_max]` (eq. 12; the default).
-    #[default]
-    Accel,
-    /// The change of acceleration from the ego's current one, in `[-max_change, max_change]`
-    /// m/s² per step: the command is `a_ego + u`, clipped to `[a_min, a_max]`. The jerk term is
-    /// then proportional to the action's size, and holding a speed is the action 0. In TOML:
-    /// `action = { accel_change = { max_change = 0.5 } }`.
-    AccelChange {
-        /// The largest change per step, m/s² (> 0).
-        max_change: f64,
-    },
-    /// A speed loop under the learner: the command is `a_ego + u + (dt / lag_s) (gain (v_safe -
-    /// v_ego) - a_ego)`, clipped to `[a_min, a_max]`, with `u` in `[-max_change, max_change]`
-    /// m/s² per step. The loop alone (`u = 0`) is a first-order lag toward the proportional
-    /// acceleration `gain (v_safe - v_ego)`, critically damped at `4 gain lag_s = 1`. Under
-    /// [`Self::AccelChange`] every speed is held by the action 0, so the speed a learner rests at
-    /// is wherever its output crosses 0; here a learner whose output rests at `u_b` holds
-    /// `u_b lag_s / (dt gain)` m/s off `v_safe`. In TOML:
-    /// `action = { speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5 } }`.
-    SpeedLoop {
-        /// The largest learner change per step, m/s² (> 0).
-        max_change: f64,
-        /// The loop's proportional gain, (m/s²) per (m/s) (> 0).
-        gain: f64,
-        /// The loop's lag, s (>= the step `dt`).
-        lag_s: f64,
-    },
-}
-
-impl ActionReading {
-    fn is_default(&self) -> bool {
-        *self == Self::default()
-    }
-
-    /// The bound of the learner's continuous action for the environment `env`.
-    pub fn bound(&self, env: &EnvConfig) -> (f64, f64) {
-        match *self {
-            Self::Accel => (env.sim.ego.a_min, env.sim.ego.a_max),
-            Self::AccelChange { max_change } | Self::SpeedLoop { max_change, .. } => {
-                (-max_change, max_change)
-            }
-        }
-    }
-
-    /// The loop's part of the command's change at `obs` (0 but for [`Self::SpeedLoop`]), m/s².
-    fn feedback(&self, obs: &Observation, env: &EnvConfig) -> f64 {
-        match *self {
-            Self::SpeedLoop { gain, lag_s, .. } => {
-                let target = gain * (env.reward.weights.v_safe - obs.v_ego);
-                env.sim.dt / lag_s * (target - obs.a_ego)
-            }
-            Self::Accel | Self::AccelChange { .. } => 0.0,
-        }
-    }
-
-    /// The acceleration commanded for the learner's action `u` at `obs`, m/s².
-    pub fn accel(&self, u: f64, obs: &Observation, env: &EnvConfig) -> f64 {
-        let (lo, hi) = (env.sim.ego.a_min, env.sim.ego.a_max);
-        match self {
-            Self::Accel => u,
-            Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
-                (obs.a_ego + u + self.feedback(obs, env)).clamp(lo, hi)
-            }
-        }
-    }
-
-    /// The learner's action that commands `accel` at `obs` (the inverse of [`Self::accel`]
-    /// inside its clipping; it may lie outside [`Self::bound`]).
-    pub fn action_for(&self, accel: f64, obs: &Observation, env: &EnvConfig) -> f64 {
-        match self {
-            Self::Accel => accel,
-            Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
-                accel - obs.a_ego - self.feedback(obs, env)
-            }
-        }
-    }
-
-    fn validate(&self, dt: f64) -> Result<()> {
-        let positive = |field: &'static str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(field, format!("must be finite and > 0, got {x}")))
-            }
-        };
-        match *self {
-            Self::Accel => Ok(()),
-            Self::AccelChange { max_change } => {
-                positive("action.accel_change.max_change", max_change)
-            }
-            Self::SpeedLoop {
-                max_change,
-                gain,
-                lag_s,
-            } => {
-                positive("action.speed_loop.max_change", max_change)?;
-                positive("action.speed_loop.gain", gain)?;
-                if !(lag_s.is_finite() && lag_s >= dt) {
-                    return Err(invalid(
-                        "action.speed_loop.lag_s",
-                        format!("must be finite and >= the step dt = {dt} s, got {lag_s}"),
-                    ));
-                }
-                Ok(())
-            }
-        }
-    }
-}
-
 fn is_one(x: &f64) -> bool {
     *x == 1.0
 }
@@ -270,21 +160,22 @@ impl TrainConfig {
                 format!("must be finite and >= 0, got {}", self.change_hold_s),
             ));
         }
+        let non_negative = |field: &'static str, x: f64| {
+            if x.is_finite() && x >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(field, format!("must be finite and >= 0, got {x}")))
+            }
+        };
+        non_negative("cap_excess_cost", self.cap_excess_cost)?;
+        non_negative("speed_potential_width", self.speed_potential_width)?;
         for (field, lambda) in [
             ("leader_gap_potential", self.leader_gap_potential),
             ("speed_potential", self.speed_potential),
             ("follower_gap_potential", self.follower_gap_potential),
-            ("cap_excess_cost", self.cap_excess_cost),
-            ("speed_potential_width", self.speed_potential_width),
         ] {
-            if !(lambda.is_finite() && lambda >= 0.0) {
-                return Err(invalid(
-                    field,
-                    format!("must be finite and >= 0, got {lambda}"),
-                ));
-            }
-            let is_weight = !matches!(field, "cap_excess_cost" | "speed_potential_width");
-            if lambda > 0.0 && self.pasac.gamma >= 1.0 && is_weight {
+            non_negative(field, lambda)?;
+            if lambda > 0.0 && self.pasac.gamma >= 1.0 {
                 return Err(invalid(
                     field,
                     "needs pasac.gamma < 1 (the potential is a cost over 1 / (1 - gamma) steps)",
@@ -343,53 +234,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EvalError + '_ {
     move |source| EvalError::Io {
         path: path.display().to_string(),
         source,
-    }
-}
-
-/// The potential a learner's reward was shaped with ([`TrainConfig::leader_gap_potential`],
-/// [`TrainConfig::speed_potential`], [`TrainConfig::follower_gap_potential`]): its critics learn
-/// `Q(s, a) - phi(s)`, so `phi` added back gives the value under our reward.
-#[derive(Debug, Default, Clone, Copy, PartialEq)]
-pub struct Potential {
-    /// Weight of the leader-gap cost.
-    pub leader_gap: f64,
-    /// Weight of the speed-error cost.
-    pub speed: f64,
-    /// Width of the speed error's smooth part, m/s ([`TrainConfig::speed_potential_width`]).
-    pub speed_width: f64,
-    /// Weight of the follower-gap cost.
-    pub follower_gap: f64,
-    /// The learner's discount per decision.
-    pub gamma: f64,
-}
-
-impl Potential {
-    /// Whether any weight is non-zero.
-    pub fn shapes(&self) -> bool {
-        self.leader_gap > 0.0 || self.speed > 0.0 || self.follower_gap > 0.0
-    }
-
-    /// `phi(obs) = -(sum of the weighted one-step costs at obs) / (1 - gamma)` under `env`'s
-    /// reward (0 without shaping).
-    pub fn phi(&self, obs: &Observation, env: &EnvConfig) -> f64 {
-        if !self.shapes() {
-            return 0.0;
-        }
-        let r = &env.reward;
-        let w = &r.weights;
-        let cost = self.leader_gap * r.gap_term(w.w1, obs.d_p)
-            + self.speed * w.w3 * huber(obs.v_ego - w.v_safe, self.speed_width)
-            + self.follower_gap * r.gap_term(w.w2, obs.d_f);
-        -r.scale(env.sim.dt) * cost / (1.0 - self.gamma)
-    }
-}
-
-/// `|e|` smoothed within `width` (`|e|` itself at width 0).
-fn huber(e: f64, width: f64) -> f64 {
-    if e.abs() < width {
-        e * e / (2.0 * width)
-    } else {
-        e.abs() - width / 2.0
     }
 }
 
