@@ -1,6 +1,8 @@
 //! The shaping potential of a learner's reward ([`Potential`]): `r + gamma phi(s') - phi(s)`
 //! (Ng, Harada and Russell 1999), which leaves the order of policies under our reward unchanged.
 
+#[cfg(doc)]
+use super::TrainConfig;
 use crate::env::{EnvConfig, Observation};
 
 /// The potential a learner's reward was shaped with ([`TrainConfig::leader_gap_potential`],
