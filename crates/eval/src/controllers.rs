@@ -381,6 +381,8 @@ pub struct PasacController {
     last_decided: bool,
     /// The potential its training reward was shaped with.
     potential: crate::train::Potential,
+    /// The environment it was trained in (its reward reads `phi`) and its `reward_scale`.
+    trained: (EnvConfig, f64),
 }
 
 impl PasacController {
@@ -409,13 +411,21 @@ impl PasacController {
         self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
         self.decision_steps = cfg.decision_steps.max(1);
         self.potential = cfg.potential();
+        self.trained = (cfg.env, cfg.reward_scale);
         self
     }
 
-    /// The potential its training reward was shaped with (none without a `train_config.json`):
-    /// its critics' values plus `phi(s)` are values under our reward.
+    /// The potential its training reward was shaped with (none without a `train_config.json`).
     pub fn potential(&self) -> crate::train::Potential {
         self.potential
+    }
+
+    /// What its critics' values lack of our reward's at `obs`: `phi(obs)` of its training
+    /// potential under its training environment's reward, in the critics' units (times its
+    /// `reward_scale`). 0 for a learner trained without shaping.
+    pub fn critic_offset(&self, obs: &Observation) -> f64 {
+        let (env, scale) = &self.trained;
+        scale * self.potential.phi(obs, env)
     }
 
     /// Whether the policy keeps state within an episode (a hold after a lane change, or a
@@ -476,6 +486,7 @@ impl PasacController {
             since_decision: 0,
             last_decided: true,
             potential: crate::train::Potential::default(),
+            trained: (*env, 1.0),
         })
     }
 }

@@ -37,7 +37,7 @@ pub struct SweepRow {
     /// Ego speed, m/s.
     pub speed: f64,
     /// `V(s)` on the free road with `a_ego = 0` (under our reward: plus the training potential
-    /// `phi(s)` of a shaped learner, [`PasacController::potential`]).
+    /// `phi(s)` of a shaped learner, [`PasacController::critic_offset`]).
     pub value: f32,
     /// `min_i Q_i(s, (w, a))` at each acceleration `a` of the sweep, with `w` the greedy
     /// policy's discrete weights there (its lane choice).
@@ -64,7 +64,7 @@ pub fn sweep(
         let x = obs.normalized(pasac.obs_scale());
         let reading = pasac.action_reading();
         // A shaped learner's critics hold Q - phi: phi added back reads them under our reward.
-        let phi = pasac.potential().phi(&obs, base) as f32;
+        let phi = pasac.critic_offset(&obs) as f32;
         let value = pasac.agent_mut().state_value(&x)? + phi;
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_keep = Vec::with_capacity(accels.len());
@@ -129,7 +129,7 @@ pub fn behind_leader(
             ..free
         };
         let x = obs.normalized(pasac.obs_scale());
-        let phi = pasac.potential().phi(&obs, base) as f32;
+        let phi = pasac.critic_offset(&obs) as f32;
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_of = |discrete: usize| -> Result<f32> {
             let mut weights = vec![0.0; greedy.weights.len()];

@@ -89,9 +89,10 @@ pub struct TrainConfig {
     pub leader_gap_potential: f64,
     /// Potential-based shaping of the speed error, `lambda >= 0`, added to the same `phi` as
     /// [`Self::leader_gap_potential`]: `phi(s) -= lambda c_v(s) / (1 - gamma)` with `c_v(s)` the
-    /// speed term's cost of one step at the observed speed. Every step that brings the speed
-    /// closer to `v_safe` then pays at once what it saves for ever, where unshaped it pays a
-    /// step's worth. Default 0: none. Omitted from `train_config.json` while 0.
+    /// speed term's cost of one step at the observed speed. With `lambda` =
+    /// [`Self::decision_steps`], every decision that brings the speed closer to `v_safe` then pays
+    /// at once what it saves for ever, where unshaped it pays a decision's worth. Default 0: none.
+    /// Omitted from `train_config.json` while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub speed_potential: f64,
     /// The speed potential's error read smooth within this width, m/s (Huber: `e^2 / (2 width)`
@@ -111,9 +112,11 @@ pub struct TrainConfig {
     /// the acceleration the cap cut off, m/s² (0 without a cap). The cap overrides any command
     /// above it, so the critics' Q is flat there and the actor's gradient cannot point below the
     /// cap: a learner riding the cap behind a slow leader stays there. The cost points it to the
-    /// cap. Every executed behaviour stays reachable at no cost (by commanding what is executed),
-    /// so the best behaviour under our reward is unchanged. Default 0: none. Omitted from
-    /// `train_config.json` while 0.
+    /// cap. Wherever the learner can command what the cap executes, that command costs nothing, so
+    /// the cost only orders commands with the same outcome; where it cannot (the cap braking
+    /// harder than `a_min`, or falling faster than `max_change` a step under a change-of-
+    /// acceleration reading) the cost cannot be avoided and does change the values there.
+    /// Default 0: none. Omitted from `train_config.json` while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub cap_excess_cost: f64,
 }

@@ -266,7 +266,8 @@ fn the_speed_potential_adds_gamma_phi_next_minus_phi_by_hand() {
         let v1 = shaped.inner().observation().v_ego;
         assert!(v1 > v0 && v1 < 13.89, "{v0} -> {v1}");
         let by_hand = 0.9 * phi(v1) - phi(v0);
-        // Closing 0.1 m/s of error pays about 2 * 0.445 * 0.72 * 0.1 / 0.1 = 0.64 at once.
+        // Closing 0.1 m/s of error pays 2 * 0.445 * 0.72 * 0.1 / 0.1 = 0.64 at once, plus
+        // (1 - gamma) |phi(v1)| (about 0.58 at 0.9 m/s of error).
         assert!(by_hand > 0.5, "{by_hand}");
         assert!(
             (f64::from(s.reward - p.reward) - by_hand).abs() < 1e-3,
@@ -320,7 +321,7 @@ fn the_speed_loop_alone_settles_on_the_set_speed_from_either_side() {
     use lanechange_eval::env::{Action, LaneChangeEnv};
     use lanechange_eval::probe::empty_road;
     // gain 0.5 /s, lag 0.5 s: critically damped (4 * 0.5 * 0.5 = 1) at omega = 1 rad/s, so a 1
-    // m/s error is (1 + t) e^-t of itself after t s: 0.05 m/s after 6 s, 5e-4 after 10 s.
+    // m/s error is (1 + t) e^-t of itself after t s: 0.017 m/s after 6 s, 5e-4 after 10 s.
     let reading = ActionReading::SpeedLoop {
         max_change: 0.5,
         gain: 0.5,
@@ -379,5 +380,93 @@ fn the_probe_reads_a_shaped_learners_critics_under_our_reward() {
     let obs = free_road_observation(&env, 12.89, 0.0).unwrap();
     // gamma is an f32 (0.97 reads 0.9700000286), so phi agrees to about 1e-6 of itself.
     assert!((shaped.potential().phi(&obs, &env) - phi).abs() < 1e-4);
+    assert!((ctrl.critic_offset(&obs) - phi).abs() < 1e-4);
+    // Critics trained on rewards times 2 hold twice the potential's offset.
+    shaped.reward_scale = 2.0;
+    let scaled = PasacController::load(&save(&root.join("scaled"), Some(&shaped)), &env).unwrap();
+    assert!((scaled.critic_offset(&obs) - 2.0 * phi).abs() < 1e-3);
     std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn the_cap_excess_cost_charges_each_step_what_the_cap_cut_off() {
+    use lanechange_eval::env::LaneChangeEnv;
+    use lanechange_eval::train::PasacEnv;
+    use pasac::{Environment, HybridAction};
+    // Full throttle 15 m behind the typical start's 12.89 m/s leader: the safe-speed cap binds
+    // within a few steps.
+    let env: EnvConfig =
+        toml::from_str("[scenario]\nstart = \"typical\"\n[scenario.leader]\ngap = 15.0\n").unwrap();
+    let seed = 5;
+    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
+    let mut charged =
+        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_cap_excess_cost(2.0);
+    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+    plain.reset(Some(seed), &mut o).unwrap();
+    charged.reset(Some(seed), &mut o).unwrap();
+    let mut action =
+        HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
+    action.continuous[0] = 2.6;
+    let mut charged_steps = 0;
+    for _ in 0..30 {
+        let obs = charged.inner().observation();
+        // By hand: 2 * 0.445 per m/s² that the cap cuts off the +2.6 m/s² command in 0.1 s.
+        let excess = obs
+            .speed_cap
+            .map_or(0.0, |cap| ((obs.v_ego + 0.26) - cap).max(0.0) / 0.1);
+        let p = plain.step(&action, &mut next).unwrap();
+        let c = charged.step(&action, &mut next).unwrap();
+        let by_hand = -2.0 * 0.445 * excess;
+        assert!(
+            (f64::from(c.reward - p.reward) - by_hand).abs() < 1e-4,
+            "{} - {} vs {by_hand}",
+            c.reward,
+            p.reward
+        );
+        charged_steps += usize::from(excess > 0.0);
+        if p.terminated || p.truncated {
+            break;
+        }
+    }
+    assert!(charged_steps > 0, "the cap never bound");
+}
+
+#[test]
+fn the_potential_is_bootstrapped_through_a_time_limit() {
+    use lanechange_eval::env::LaneChangeEnv;
+    use lanechange_eval::probe::empty_road;
+    use lanechange_eval::train::PasacEnv;
+    use pasac::{Environment, HybridAction};
+    // 0.3 s of episode: the third step truncates, and the learner bootstraps through it, so the
+    // shaping there is gamma phi(s') - phi(s), not -phi(s) as after a terminal step.
+    let mut env = empty_road(&EnvConfig::default(), 12.89);
+    env.scenario.time_limit = 0.3;
+    let seed = 5;
+    let p = Potential {
+        speed: 1.0,
+        gamma: 0.9,
+        ..Potential::default()
+    };
+    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
+    let mut shaped = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(p);
+    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
+    plain.reset(Some(seed), &mut o).unwrap();
+    shaped.reset(Some(seed), &mut o).unwrap();
+    let action = HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
+    let phi = |v: f64| -0.445 * 0.72 * (v - 13.89).abs() / 0.1;
+    let mut truncated = false;
+    for _ in 0..5 {
+        let v0 = shaped.inner().observation().v_ego;
+        let a = plain.step(&action, &mut next).unwrap();
+        let b = shaped.step(&action, &mut next).unwrap();
+        let v1 = shaped.inner().observation().v_ego;
+        let by_hand = 0.9 * phi(v1) - phi(v0);
+        assert!((f64::from(b.reward - a.reward) - by_hand).abs() < 1e-3);
+        if b.truncated {
+            assert!(!b.terminated);
+            truncated = true;
+            break;
+        }
+    }
+    assert!(truncated, "the time limit never truncated the episode");
 }
