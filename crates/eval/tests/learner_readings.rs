@@ -194,25 +194,40 @@ fn a_policy_trained_with_decision_steps_decides_every_k_steps() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
-#[test]
-fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
+/// Two learner views of one episode on `env` from `seed`: the plain one and the one `shape`
+/// makes of it, both reset.
+fn twin_envs(
+    env: EnvConfig,
+    seed: u64,
+    shape: impl FnOnce(lanechange_eval::train::PasacEnv) -> lanechange_eval::train::PasacEnv,
+) -> (
+    lanechange_eval::train::PasacEnv,
+    lanechange_eval::train::PasacEnv,
+) {
     use lanechange_eval::env::LaneChangeEnv;
     use lanechange_eval::train::PasacEnv;
+    use pasac::Environment;
+    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
+    let mut shaped = shape(PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true));
+    let mut o = vec![0.0; OBS_DIM];
+    plain.reset(Some(seed), &mut o).unwrap();
+    shaped.reset(Some(seed), &mut o).unwrap();
+    (plain, shaped)
+}
+
+#[test]
+fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
     use pasac::{Environment, HybridAction};
     // The typical start with its slow leader 15 m ahead: inside d_safe = 25 m.
     let env: EnvConfig =
         toml::from_str("[scenario]\nstart = \"typical\"\n[scenario.leader]\ngap = 15.0\n").unwrap();
-    let seed = 5;
-    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
-    let mut shaped =
-        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(Potential {
-            leader_gap: 1.0,
-            gamma: 0.95,
-            ..Potential::default()
-        });
-    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
-    plain.reset(Some(seed), &mut o).unwrap();
-    shaped.reset(Some(seed), &mut o).unwrap();
+    let gap = Potential {
+        leader_gap: 1.0,
+        gamma: 0.95,
+        ..Potential::default()
+    };
+    let (mut plain, mut shaped) = twin_envs(env, 5, |e| e.with_potential(gap));
+    let mut next = vec![0.0; OBS_DIM];
     let action = HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
     // phi(d) = -lambda * scale * w1 * max(0, d_safe - d) / (1 - gamma): scale 4.45 /s * 0.1 s,
     // w1 0.5, d_safe 25 (the defaults).
@@ -235,24 +250,18 @@ fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
 
 #[test]
 fn the_speed_potential_adds_gamma_phi_next_minus_phi_by_hand() {
-    use lanechange_eval::env::LaneChangeEnv;
     use lanechange_eval::probe::empty_road;
-    use lanechange_eval::train::PasacEnv;
     use pasac::{Environment, HybridAction};
     // An empty road from 12.89 m/s, the learner commanding +1 m/s² (the accel reading): the speed
     // error shrinks each step.
     let env = empty_road(&EnvConfig::default(), 12.89);
-    let seed = 5;
-    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
-    let mut shaped =
-        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(Potential {
-            speed: 2.0,
-            gamma: 0.9,
-            ..Potential::default()
-        });
-    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
-    plain.reset(Some(seed), &mut o).unwrap();
-    shaped.reset(Some(seed), &mut o).unwrap();
+    let speed = Potential {
+        speed: 2.0,
+        gamma: 0.9,
+        ..Potential::default()
+    };
+    let (mut plain, mut shaped) = twin_envs(env, 5, |e| e.with_potential(speed));
+    let mut next = vec![0.0; OBS_DIM];
     let mut action =
         HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
     action.continuous[0] = 1.0;
@@ -390,20 +399,13 @@ fn the_probe_reads_a_shaped_learners_critics_under_our_reward() {
 
 #[test]
 fn the_cap_excess_cost_charges_each_step_what_the_cap_cut_off() {
-    use lanechange_eval::env::LaneChangeEnv;
-    use lanechange_eval::train::PasacEnv;
     use pasac::{Environment, HybridAction};
     // Full throttle 15 m behind the typical start's 12.89 m/s leader: the safe-speed cap binds
     // within a few steps.
     let env: EnvConfig =
         toml::from_str("[scenario]\nstart = \"typical\"\n[scenario.leader]\ngap = 15.0\n").unwrap();
-    let seed = 5;
-    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
-    let mut charged =
-        PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_cap_excess_cost(2.0);
-    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
-    plain.reset(Some(seed), &mut o).unwrap();
-    charged.reset(Some(seed), &mut o).unwrap();
+    let (mut plain, mut charged) = twin_envs(env, 5, |e| e.with_cap_excess_cost(2.0));
+    let mut next = vec![0.0; OBS_DIM];
     let mut action =
         HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
     action.continuous[0] = 2.6;
@@ -433,25 +435,19 @@ fn the_cap_excess_cost_charges_each_step_what_the_cap_cut_off() {
 
 #[test]
 fn the_potential_is_bootstrapped_through_a_time_limit() {
-    use lanechange_eval::env::LaneChangeEnv;
     use lanechange_eval::probe::empty_road;
-    use lanechange_eval::train::PasacEnv;
     use pasac::{Environment, HybridAction};
     // 0.3 s of episode: the third step truncates, and the learner bootstraps through it, so the
     // shaping there is gamma phi(s') - phi(s), not -phi(s) as after a terminal step.
     let mut env = empty_road(&EnvConfig::default(), 12.89);
     env.scenario.time_limit = 0.3;
-    let seed = 5;
     let p = Potential {
         speed: 1.0,
         gamma: 0.9,
         ..Potential::default()
     };
-    let mut plain = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true);
-    let mut shaped = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true).with_potential(p);
-    let (mut o, mut next) = (vec![0.0; OBS_DIM], vec![0.0; OBS_DIM]);
-    plain.reset(Some(seed), &mut o).unwrap();
-    shaped.reset(Some(seed), &mut o).unwrap();
+    let (mut plain, mut shaped) = twin_envs(env, 5, |e| e.with_potential(p));
+    let mut next = vec![0.0; OBS_DIM];
     let action = HybridAction::zeros(&learner_action_space(&env, &ActionReading::Accel).unwrap());
     let phi = |v: f64| -0.445 * 0.72 * (v - 13.89).abs() / 0.1;
     let mut truncated = false;
