@@ -215,6 +215,22 @@ fn twin_envs(
     (plain, shaped)
 }
 
+/// The reward `shaped` stored exceeds `plain`'s by `by_hand`, within `tol`.
+fn assert_reward_gap(
+    shaped: &pasac::StepOutcome,
+    plain: &pasac::StepOutcome,
+    by_hand: f64,
+    tol: f64,
+) {
+    let gap = f64::from(shaped.reward - plain.reward);
+    assert!(
+        (gap - by_hand).abs() < tol,
+        "{} - {} vs {by_hand}",
+        shaped.reward,
+        plain.reward
+    );
+}
+
 #[test]
 fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
     use pasac::{Environment, HybridAction};
@@ -239,12 +255,7 @@ fn the_leader_gap_potential_adds_gamma_phi_next_minus_phi_by_hand() {
         let s = shaped.step(&action, &mut next).unwrap();
         let d1 = shaped.inner().observation().d_p;
         let by_hand = 0.95 * phi(d1) - phi(d0);
-        assert!(
-            (f64::from(s.reward - p.reward) - by_hand).abs() < 1e-3,
-            "{} - {} vs {by_hand}",
-            s.reward,
-            p.reward
-        );
+        assert_reward_gap(&s, &p, by_hand, 1e-3);
     }
 }
 
@@ -278,12 +289,7 @@ fn the_speed_potential_adds_gamma_phi_next_minus_phi_by_hand() {
         // Closing 0.1 m/s of error pays 2 * 0.445 * 0.72 * 0.1 / 0.1 = 0.64 at once, plus
         // (1 - gamma) |phi(v1)| (about 0.58 at 0.9 m/s of error).
         assert!(by_hand > 0.5, "{by_hand}");
-        assert!(
-            (f64::from(s.reward - p.reward) - by_hand).abs() < 1e-3,
-            "{} - {} vs {by_hand}",
-            s.reward,
-            p.reward
-        );
+        assert_reward_gap(&s, &p, by_hand, 1e-3);
     }
 }
 
@@ -419,12 +425,7 @@ fn the_cap_excess_cost_charges_each_step_what_the_cap_cut_off() {
         let p = plain.step(&action, &mut next).unwrap();
         let c = charged.step(&action, &mut next).unwrap();
         let by_hand = -2.0 * 0.445 * excess;
-        assert!(
-            (f64::from(c.reward - p.reward) - by_hand).abs() < 1e-4,
-            "{} - {} vs {by_hand}",
-            c.reward,
-            p.reward
-        );
+        assert_reward_gap(&c, &p, by_hand, 1e-4);
         charged_steps += usize::from(excess > 0.0);
         if p.terminated || p.truncated {
             break;
@@ -457,7 +458,7 @@ fn the_potential_is_bootstrapped_through_a_time_limit() {
         let b = shaped.step(&action, &mut next).unwrap();
         let v1 = shaped.inner().observation().v_ego;
         let by_hand = 0.9 * phi(v1) - phi(v0);
-        assert!((f64::from(b.reward - a.reward) - by_hand).abs() < 1e-3);
+        assert_reward_gap(&b, &a, by_hand, 1e-3);
         if b.truncated {
             assert!(!b.terminated);
             truncated = true;
