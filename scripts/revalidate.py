@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""PASAC checkpoints validated on many validation episodes, paired with TLACC (issue 27, round 8).
+
+Rounds 1-7 validated on 30 episodes, where one rare episode moves a mean by up to 43. This runs
+`compare` on N validation episodes (base seed 777, 0.11 veh/s, i = 0..N-1, so the first 30 are
+the earlier rounds') for each checkpoint and keeps its episodes as a small CSV,
+`<out>/<tag>.csv` (the tag: the run folder's name, as in `results/tuning/`), beside TLACC's on
+the same episodes (`<out>/tlacc.csv`, made first if missing):
+
+    python3 scripts/revalidate.py --out results/tuning/v200 /tmp/tuning/t51-t49-hold6__seed10[123]__100k
+
+A run folder is `scripts/tuning-trial.sh`'s (its checkpoint `train/final.pasac`); a `.pasac`
+file is taken as it is, tagged `--tag` or by its path. Then
+
+    python3 scripts/revalidate.py --summary results/tuning/v200
+
+prints one line a run (mean, paired difference against TLACC with its 95% interval over
+episodes, lane changes, the share of the loss in the 4 worst episodes, the worst episode) and one
+a config (the mean over its seeds, each seed's mean one sample).
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from collections import defaultdict
+
+TERMS = ["leader_gap", "follower_gap", "speed", "jerk", "lane_change", "collision"]
+FIELDS = ["seed", "total_reward", *TERMS, "avg_speed", "lane_changes", "jerk_rms",
+          "cap_interventions", "collided"]
+# Two-sided 95% Student t quantiles by degrees of freedom; large samples use the normal's.
+T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
+
+
+def t95(df):
+    return T95.get(df, 1.96 if df >= 120 else 1.98 if df >= 60 else 2.0)
+
+
+def run_compare(compare, controller, checkpoint, episodes, seed):
+    args = [compare, "--controllers", controller, "--densities", "0.11", "--episodes",
+            str(episodes), "--seed", str(seed), "--collision-episodes", "0", "--overwrite"]
+    if checkpoint:
+        args += ["--checkpoint", f"pasac-val={checkpoint}"]
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run(args + ["--out", tmp], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        with open(os.path.join(tmp, "results.json"), encoding="utf-8") as f:
+            res = json.load(f)
+    prefix = "pasac" if checkpoint else controller
+    eps = [e for e in res["episodes"] if e["controller"].startswith(prefix)]
+    if len(eps) != episodes:
+        raise SystemExit(f"{checkpoint or controller}: {len(eps)} episodes, not {episodes}")
+    return eps
+
+
+def write_csv(path, eps):
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(FIELDS)
+        for e in eps:
+            row = [e["seed"], f"{e['total_reward']:.4f}"]
+            row += [f"{e['reward_terms'][t]:.4f}" for t in TERMS]
+            row += [f"{e['avg_speed']:.4f}", e["lane_changes"], f"{e['jerk_rms']:.4f}",
+                    e["cap_interventions"], int(e["collided"])]
+            w.writerow(row)
+
+
+def read_csv(path):
+    with open(path, encoding="utf-8") as f:
+        return {int(r["seed"]): r for r in csv.DictReader(f)}
+
+
+def checkpoint_of(run, tag):
+    if run.endswith(".pasac"):
+        return run, tag or run.strip("/").replace("/", "_")[: -len(".pasac")]
+    return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
+
+
+def validate(args):
+    os.makedirs(args.out, exist_ok=True)
+    base = os.path.join(args.out, "tlacc.csv")
+    if not os.path.exists(base):
+        write_csv(base, run_compare(args.compare, "tlacc", None, args.episodes, args.seed))
+    for run in args.runs:
+        checkpoint, tag = checkpoint_of(run, args.tag)
+        if not os.path.exists(checkpoint):
+            raise SystemExit(f"{run}: no checkpoint at {checkpoint}")
+        eps = run_compare(args.compare, "pasac", checkpoint, args.episodes, args.seed)
+        write_csv(os.path.join(args.out, f"{tag}.csv"), eps)
+        print(f"{tag}: {statistics.fmean(e['total_reward'] for e in eps):.2f}", flush=True)
+
+
+def summary(folder):
+    base = read_csv(os.path.join(folder, "tlacc.csv"))
+    tl = statistics.fmean(float(r["total_reward"]) for r in base.values())
+    print(f"tlacc: {tl:.2f} over {len(base)} episodes\n")
+    print("run,episodes,reward,paired_diff,paired_ci95,lane_changes_per_ep,worst4_share,"
+          "worst_episode,worst_diff")
+    by_config = defaultdict(list)
+    for name in sorted(os.listdir(folder)):
+        if not name.endswith(".csv") or name == "tlacc.csv":
+            continue
+        run = read_csv(os.path.join(folder, name))
+        if set(run) != set(base):
+            raise SystemExit(f"{name}: not the episodes of tlacc.csv")
+        diffs = sorted((float(r["total_reward"]) - float(base[s]["total_reward"]), s)
+                       for s, r in run.items())
+        d = [x for x, _ in diffs]
+        n = len(d)
+        mean = statistics.fmean(float(r["total_reward"]) for r in run.values())
+        half = t95(n - 1) * statistics.stdev(d) / math.sqrt(n)
+        loss = sum(d) / n
+        share = sum(d[:4]) / n / loss if loss < 0 else float("nan")
+        changes = statistics.fmean(int(r["lane_changes"]) for r in run.values())
+        tag = name[: -len(".csv")]
+        print(f"{tag},{n},{mean:.2f},{loss:.2f},{half:.2f},{changes:.2f},{share:.2f},"
+              f"{diffs[0][1]},{diffs[0][0]:.1f}")
+        parts = tag.split("__")
+        by_config[(parts[0], parts[2] if len(parts) > 2 else "")].append((parts[1:2], mean))
+    print("\nconfig,steps,seeds,mean_over_seeds,ci95_over_seeds,seed_means")
+    for (config, steps), runs in sorted(by_config.items(), key=lambda kv: -statistics.fmean(
+            m for _, m in kv[1])):
+        means = [m for _, m in runs]
+        k = len(means)
+        half = t95(k - 1) * statistics.stdev(means) / math.sqrt(k) if k > 1 else float("nan")
+        seeds = " ".join(s[0].removeprefix("seed") if s else "?" for s, _ in runs)
+        print(f"{config},{steps},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
+              + " ".join(f"{m:.1f}" for m in means))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("runs", nargs="*", help="tuning-trial run folders or .pasac checkpoints")
+    ap.add_argument("--out", default="results/tuning/v200", help="where the episode CSVs go")
+    ap.add_argument("--episodes", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=777, help="the validation base seed")
+    ap.add_argument("--tag", help="the tag of a lone .pasac checkpoint")
+    ap.add_argument("--compare", default="target/release/examples/compare")
+    ap.add_argument("--summary", metavar="FOLDER", help="print the table of a folder of CSVs")
+    args = ap.parse_args()
+    if args.summary:
+        summary(args.summary)
+    elif args.runs:
+        validate(args)
+    else:
+        ap.error("give run folders to validate, or --summary FOLDER")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
