@@ -10,7 +10,8 @@ the same episodes (`<out>/tlacc.csv`, made first if missing):
     python3 scripts/revalidate.py --out results/tuning/v200 /tmp/tuning/t51-t49-hold6__seed10[123]__100k
 
 A run folder is `scripts/tuning-trial.sh`'s (its checkpoint `train/final.pasac`); a `.pasac`
-file is taken as it is, tagged `--tag` or by its path. Then
+file is taken as it is, tagged `--tag` (one file) or `<run>__<file stem>` (`<run>/train/` or
+`<run>/` holding it). `--seed 888` validates on the selection set of rounds 7-8 instead. Then
 
     python3 scripts/revalidate.py --summary results/tuning/v200
 
@@ -77,7 +78,13 @@ def read_csv(path):
 
 def checkpoint_of(run, tag):
     if run.endswith(".pasac"):
-        return run, tag or run.strip("/").replace("/", "_")[: -len(".pasac")]
+        if tag:
+            return run, tag
+        # .../<run>/train/checkpoint_50000.pasac: "<run>__checkpoint_50000".
+        folder, name = os.path.split(os.path.abspath(run))
+        if os.path.basename(folder) == "train":
+            folder = os.path.dirname(folder)
+        return run, f"{os.path.basename(folder)}__{name[: -len('.pasac')]}"
     return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
 
 
@@ -121,7 +128,7 @@ def summary(folder):
         print(f"{tag},{n},{mean:.2f},{loss:.2f},{half:.2f},{changes:.2f},{share:.2f},"
               f"{diffs[0][1]},{diffs[0][0]:.1f}")
         parts = tag.split("__")
-        by_config[(parts[0], parts[2] if len(parts) > 2 else "")].append((parts[1:2], mean))
+        by_config[(parts[0], "__".join(parts[2:]))].append((parts[1:2], mean))
     print("\nconfig,steps,seeds,mean_over_seeds,ci95_over_seeds,seed_means")
     for (config, steps), runs in sorted(by_config.items(), key=lambda kv: -statistics.fmean(
             m for _, m in kv[1])):
