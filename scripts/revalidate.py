@@ -138,6 +138,54 @@ def summary(folder):
         seeds = " ".join(s[0].removeprefix("seed") if s else "?" for s, _ in runs)
         print(f"{config},{steps},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
               + " ".join(f"{m:.1f}" for m in means))
+    against_30(folder, by_config)
+
+
+def mean_30(tag):
+    """A run's mean over rounds 1-7's 30 validation episodes (results/tuning/<tag>.json)."""
+    path = os.path.join("results", "tuning", f"{tag}.json")
+    if not os.path.exists(path):
+        return None
+    with open(path, encoding="utf-8") as f:
+        eps = [e for e in json.load(f)["episodes"] if e["controller"].startswith("pasac")]
+    return statistics.fmean(e["total_reward"] for e in eps)
+
+
+def rank(xs):
+    order = sorted(range(len(xs)), key=lambda i: xs[i])
+    r = [0] * len(xs)
+    for k, i in enumerate(order):
+        r[i] = k
+    return r
+
+
+def against_30(folder, by_config):
+    """The configs run on tuning seeds 101-103, ranked on 200 episodes and on the first 30."""
+    rows = []
+    for (config, steps), runs in by_config.items():
+        seeds = {s[0] for s, _ in runs if s}
+        if not {"seed101", "seed102", "seed103"} <= seeds:
+            continue
+        tags = [f"{config}__seed{s}__{steps}" for s in (101, 102, 103)]
+        many = [statistics.fmean(float(r["total_reward"]) for r in
+                                 read_csv(os.path.join(folder, f"{t}.csv")).values())
+                for t in tags]
+        few = [mean_30(t) for t in tags]
+        if None not in few:
+            rows.append((config, steps, statistics.fmean(many), statistics.fmean(few)))
+    if len(rows) < 3:
+        return
+    rows.sort(key=lambda r: -r[2])
+    n_many = len(read_csv(os.path.join(folder, "tlacc.csv")))
+    print(f"\nconfigs on seeds 101-103: the mean on {n_many} episodes beside the mean on the "
+          "first 30 (rounds 1-7's validation)")
+    print("config,steps,mean_many,mean_30")
+    for config, steps, many, few in rows:
+        print(f"{config},{steps},{many:.2f},{few:.2f}")
+    a, b = rank([r[2] for r in rows]), rank([r[3] for r in rows])
+    n = len(rows)
+    rho = 1 - 6 * sum((x - y) ** 2 for x, y in zip(a, b)) / (n * (n * n - 1))
+    print(f"Spearman rank correlation of the two orders over {n} configs: {rho:.2f}")
 
 
 def main():
