@@ -34,12 +34,16 @@ from collections import defaultdict
 TERMS = ["leader_gap", "follower_gap", "speed", "jerk", "lane_change", "collision"]
 FIELDS = ["seed", "total_reward", *TERMS, "avg_speed", "lane_changes", "jerk_rms",
           "cap_interventions", "collided"]
-# Two-sided 95% Student t quantiles by degrees of freedom; large samples use the normal's.
-T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
+# Two-sided 95% Student t quantiles by degrees of freedom; between two entries the lower one's
+# (wider) is taken, beyond the last the normal's.
+T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+       10: 2.228, 12: 2.179, 15: 2.131, 20: 2.086, 30: 2.042, 60: 2.000, 120: 1.980, 1000: 1.962}
 
 
 def t95(df):
-    return T95.get(df, 1.96 if df >= 120 else 1.98 if df >= 60 else 2.0)
+    if df > 1000:
+        return 1.960
+    return T95[max(k for k in T95 if k <= df)]
 
 
 def run_compare(compare, controller, checkpoint, episodes, seed):
