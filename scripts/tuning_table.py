@@ -6,7 +6,8 @@ Each validation run is a `results.json` written by
 --seed 777 --collision-episodes 0 --checkpoint pasac-<tag>=<checkpoint>` and committed as
 `results/tuning/<config>__seed<S>__<steps>.json`, where <config> names `configs/tuning/<config>.toml`.
 Every PASAC row of every file gives one line: the validation reward, the six reward terms, the
-mean speed, lane changes per episode, jerk RMS and collisions.
+mean speed, lane changes per episode, jerk RMS and collisions, and (from round 8 on) the same
+checkpoint's mean on 200 validation episodes where `scripts/revalidate.py` ran it.
 
     python3 scripts/tuning_table.py results/tuning/*.json > results/pasac-tuning.csv
 """
@@ -41,7 +42,19 @@ def rows(path):
     out["lane_changes_per_ep"] = f"{mean(e['lane_changes'] for e in eps):.2f}"
     out["jerk_rms"] = f"{mean(e['jerk_rms'] for e in eps):.2f}"
     out["collisions"] = sum(e["collided"] for e in eps)
+    out["validation_reward_200ep"] = reward_200(os.path.basename(path)[: -len(".json")])
     yield out
+
+
+def reward_200(tag):
+    """The same checkpoint's mean on 200 validation episodes (round 8 on), where it was run:
+    `results/tuning/v200/<tag>.csv`, written by `scripts/revalidate.py`; empty otherwise."""
+    path = os.path.join("results", "tuning", "v200", f"{tag}.csv")
+    if not os.path.exists(path):
+        return ""
+    with open(path, encoding="utf-8") as f:
+        rewards = [float(r["total_reward"]) for r in csv.DictReader(f)]
+    return f"{sum(rewards) / len(rewards):.2f}"
 
 
 def main(paths):
