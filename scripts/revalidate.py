@@ -46,14 +46,22 @@ def t95(df):
     return T95[max(k for k in T95 if k <= df)]
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# Configs from this one on were chosen on many episodes; the ranking against the first 30 is
+# of the earlier ones (rounds 1-7), which were chosen on 30.
+FIRST_CHOSEN_ON_MANY = 67
+
+
 def run_compare(compare, controller, checkpoint, episodes, seed):
     args = [compare, "--controllers", controller, "--densities", "0.11", "--episodes",
             str(episodes), "--seed", str(seed), "--collision-episodes", "0", "--overwrite"]
     if checkpoint:
         args += ["--checkpoint", f"pasac-val={checkpoint}"]
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run(args + ["--out", tmp], check=True, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)
+        done = subprocess.run(args + ["--out", tmp], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+        if done.returncode != 0:
+            raise SystemExit(f"{' '.join(args)} failed ({done.returncode}):\n{done.stderr}")
         with open(os.path.join(tmp, "results.json"), encoding="utf-8") as f:
             res = json.load(f)
     prefix = "pasac" if checkpoint else controller
@@ -89,11 +97,32 @@ def checkpoint_of(run, tag):
         if os.path.basename(folder) == "train":
             folder = os.path.dirname(folder)
         return run, f"{os.path.basename(folder)}__{name[: -len('.pasac')]}"
+    if tag:
+        raise SystemExit(f"{run}: --tag names a lone .pasac file; a run folder is tagged by its name")
     return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
 
 
+def folder_settings(out, episodes, seed):
+    """The folder's validation set, written with its first run and checked on every later one,
+    so that every CSV of a folder holds the same episodes as its `tlacc.csv`."""
+    path = os.path.join(out, "settings.json")
+    want = {"episodes": episodes, "seed": seed}
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as f:
+            have = json.load(f)
+        if have != want:
+            raise SystemExit(f"{out} holds validation runs of {have}, not {want}")
+    else:
+        with open(path, "w", encoding="utf-8") as f:
+            json.dump(want, f)
+            f.write("\n")
+
+
 def validate(args):
+    if args.tag and len(args.runs) > 1:
+        raise SystemExit("--tag names one checkpoint; give one .pasac file with it")
     os.makedirs(args.out, exist_ok=True)
+    folder_settings(args.out, args.episodes, args.seed)
     base = os.path.join(args.out, "tlacc.csv")
     if not os.path.exists(base):
         write_csv(base, run_compare(args.compare, "tlacc", None, args.episodes, args.seed))
@@ -106,10 +135,18 @@ def validate(args):
         print(f"{tag}: {statistics.fmean(e['total_reward'] for e in eps):.2f}", flush=True)
 
 
+def split_tag(tag):
+    """`<config>__seed<S>__<steps>[__<checkpoint>]` as (config, seed, steps, checkpoint)."""
+    parts = tag.split("__") + ["", "", ""]
+    return parts[0], parts[1], parts[2], "__".join(p for p in parts[3:] if p)
+
+
 def summary(folder):
     base = read_csv(os.path.join(folder, "tlacc.csv"))
     tl = statistics.fmean(float(r["total_reward"]) for r in base.values())
     print(f"tlacc: {tl:.2f} over {len(base)} episodes\n")
+    # worst4_share: the 4 worst episodes' share of every episode's loss to TLACC (the episodes
+    # where PASAC does better left out).
     print("run,episodes,reward,paired_diff,paired_ci95,lane_changes_per_ep,worst4_share,"
           "worst_episode,worst_diff")
     by_config = defaultdict(list)
@@ -124,30 +161,32 @@ def summary(folder):
         d = [x for x, _ in diffs]
         n = len(d)
         mean = statistics.fmean(float(r["total_reward"]) for r in run.values())
-        half = t95(n - 1) * statistics.stdev(d) / math.sqrt(n)
-        loss = sum(d) / n
-        share = sum(d[:4]) / n / loss if loss < 0 else float("nan")
+        half = t95(n - 1) * statistics.stdev(d) / math.sqrt(n) if n > 1 else float("nan")
+        lost = sum(x for x in d if x < 0)
+        share = sum(min(x, 0.0) for x in d[:4]) / lost if lost < 0 else float("nan")
         changes = statistics.fmean(int(r["lane_changes"]) for r in run.values())
         tag = name[: -len(".csv")]
-        print(f"{tag},{n},{mean:.2f},{loss:.2f},{half:.2f},{changes:.2f},{share:.2f},"
+        print(f"{tag},{n},{mean:.2f},{sum(d) / n:.2f},{half:.2f},{changes:.2f},{share:.2f},"
               f"{diffs[0][1]},{diffs[0][0]:.1f}")
-        parts = tag.split("__")
-        by_config[(parts[0], "__".join(parts[2:]))].append((parts[1:2], mean))
-    print("\nconfig,steps,seeds,mean_over_seeds,ci95_over_seeds,seed_means")
-    for (config, steps), runs in sorted(by_config.items(), key=lambda kv: -statistics.fmean(
-            m for _, m in kv[1])):
-        means = [m for _, m in runs]
+        config, seed, steps, checkpoint = split_tag(tag)
+        by_config[(config, steps, checkpoint)].append((seed, tag, mean))
+    print("\nconfig,steps,checkpoint,seeds,mean_over_seeds,ci95_over_seeds,seed_means")
+    for (config, steps, checkpoint), runs in sorted(
+            by_config.items(), key=lambda kv: -statistics.fmean(m for _, _, m in kv[1])):
+        means = [m for _, _, m in runs]
         k = len(means)
         half = t95(k - 1) * statistics.stdev(means) / math.sqrt(k) if k > 1 else float("nan")
-        seeds = " ".join(s[0].removeprefix("seed") if s else "?" for s, _ in runs)
-        print(f"{config},{steps},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
+        seeds = " ".join(s.removeprefix("seed") or "?" for s, _, _ in runs)
+        print(f"{config},{steps},{checkpoint},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
               + " ".join(f"{m:.1f}" for m in means))
-    against_30(folder, by_config)
+    with open(os.path.join(folder, "settings.json"), encoding="utf-8") as f:
+        if json.load(f)["seed"] == 777:
+            against_30(by_config)
 
 
 def mean_30(tag):
     """A run's mean over rounds 1-7's 30 validation episodes (results/tuning/<tag>.json)."""
-    path = os.path.join("results", "tuning", f"{tag}.json")
+    path = os.path.join(ROOT, "results", "tuning", f"{tag}.json")
     if not os.path.exists(path):
         return None
     with open(path, encoding="utf-8") as f:
@@ -155,41 +194,56 @@ def mean_30(tag):
     return statistics.fmean(e["total_reward"] for e in eps)
 
 
-def rank(xs):
+def average_ranks(xs):
     order = sorted(range(len(xs)), key=lambda i: xs[i])
-    r = [0] * len(xs)
-    for k, i in enumerate(order):
-        r[i] = k
+    r = [0.0] * len(xs)
+    k = 0
+    while k < len(order):
+        j = k
+        while j + 1 < len(order) and xs[order[j + 1]] == xs[order[k]]:
+            j += 1
+        for m in range(k, j + 1):
+            r[order[m]] = (k + j) / 2
+        k = j + 1
     return r
 
 
-def against_30(folder, by_config):
-    """The configs run on tuning seeds 101-103, ranked on 200 episodes and on the first 30."""
+def spearman(a, b):
+    """Spearman's rank correlation: Pearson's on the ranks, ties given their average rank."""
+    ra, rb = average_ranks(a), average_ranks(b)
+    ma, mb = statistics.fmean(ra), statistics.fmean(rb)
+    cov = sum((x - ma) * (y - mb) for x, y in zip(ra, rb))
+    return cov / math.sqrt(sum((x - ma) ** 2 for x in ra) * sum((y - mb) ** 2 for y in rb))
+
+
+def against_30(by_config):
+    """Rounds 1-7's configs run on tuning seeds 101-103, ranked by the mean over those seeds on
+    this folder's episodes and on the first 30 (the validation that chose them)."""
     rows = []
-    for (config, steps), runs in by_config.items():
-        seeds = {s[0] for s, _ in runs if s}
-        if not {"seed101", "seed102", "seed103"} <= seeds:
+    for (config, steps, checkpoint), runs in by_config.items():
+        number = config[1:].split("-")[0]
+        if checkpoint or not number.isdigit() or int(number) >= FIRST_CHOSEN_ON_MANY:
             continue
-        tags = [f"{config}__seed{s}__{steps}" for s in (101, 102, 103)]
-        many = [statistics.fmean(float(r["total_reward"]) for r in
-                                 read_csv(os.path.join(folder, f"{t}.csv")).values())
-                for t in tags]
-        few = [mean_30(t) for t in tags]
+        chosen = {seed: (tag, mean) for seed, tag, mean in runs
+                  if seed in ("seed101", "seed102", "seed103")}
+        if len(chosen) < 3:
+            continue
+        few = [mean_30(tag) for tag, _ in chosen.values()]
         if None not in few:
-            rows.append((config, steps, statistics.fmean(many), statistics.fmean(few)))
+            many = statistics.fmean(m for _, m in chosen.values())
+            rows.append((config, steps, many, statistics.fmean(few)))
     if len(rows) < 3:
+        print("\n(fewer than 3 configs of rounds 1-7 on seeds 101-103 with their 30-episode runs "
+              "in results/tuning/: no ranking against the first 30)")
         return
     rows.sort(key=lambda r: -r[2])
-    n_many = len(read_csv(os.path.join(folder, "tlacc.csv")))
-    print(f"\nconfigs on seeds 101-103: the mean on {n_many} episodes beside the mean on the "
-          "first 30 (rounds 1-7's validation)")
-    print("config,steps,mean_many,mean_30")
+    print(f"\nrounds 1-7's configs on seeds 101-103 ({len(rows)}): the mean here beside the mean "
+          "on the first 30 validation episodes, which chose them")
+    print("config,steps,mean_here,mean_30")
     for config, steps, many, few in rows:
         print(f"{config},{steps},{many:.2f},{few:.2f}")
-    a, b = rank([r[2] for r in rows]), rank([r[3] for r in rows])
-    n = len(rows)
-    rho = 1 - 6 * sum((x - y) ** 2 for x, y in zip(a, b)) / (n * (n * n - 1))
-    print(f"Spearman rank correlation of the two orders over {n} configs: {rho:.2f}")
+    rho = spearman([r[2] for r in rows], [r[3] for r in rows])
+    print(f"Spearman rank correlation of the two orders over {len(rows)} configs: {rho:.2f}")
 
 
 def main():

@@ -42,14 +42,16 @@ def rows(path):
     out["lane_changes_per_ep"] = f"{mean(e['lane_changes'] for e in eps):.2f}"
     out["jerk_rms"] = f"{mean(e['jerk_rms'] for e in eps):.2f}"
     out["collisions"] = sum(e["collided"] for e in eps)
-    out["validation_reward_200ep"] = reward_200(os.path.basename(path)[: -len(".json")])
+    out["validation_reward_200ep"] = reward_200(path)
     yield out
 
 
-def reward_200(tag):
+def reward_200(json_path):
     """The same checkpoint's mean on 200 validation episodes (round 8 on), where it was run:
-    `results/tuning/v200/<tag>.csv`, written by `scripts/revalidate.py`; empty otherwise."""
-    path = os.path.join("results", "tuning", "v200", f"{tag}.csv")
+    `v200/<tag>.csv` beside its `<tag>.json`, written by `scripts/revalidate.py`; empty
+    otherwise."""
+    tag = os.path.basename(json_path)[: -len(".json")]
+    path = os.path.join(os.path.dirname(json_path), "v200", f"{tag}.csv")
     if not os.path.exists(path):
         return ""
     with open(path, encoding="utf-8") as f:
