@@ -17,6 +17,13 @@ and splits the mean loss (PASAC - TLACC, per episode) into two parts:
 
     python3 scripts/loss_split.py results/tuning/t27*.json
 
+With `--results FILE --row NAME` it splits instead a row of a `compare` run against TLACC in the
+same file, per density, each traffic seed's difference averaged over the row's checkpoints (its
+training seeds): the mean, the median, the share of the lost total in the 5 and 10 worst traffic
+seeds, and how many the row wins:
+
+    python3 scripts/loss_split.py --results results/tuned-round8/results.json --row pasac-tuned-r8
+
 With `--episode SEED` it prints instead, for every run, that validation episode's reward terms
 beside TLACC's (how often one traffic seed recurs among the worst):
 
@@ -74,16 +81,44 @@ def print_episode(seed, paths, base):
         print(f"{name},{e['total_reward']:.1f},{terms}")
 
 
+def split_row(path, row):
+    with open(path, encoding="utf-8") as f:
+        res = json.load(f)
+    mpc = {(e["density"], e["seed"]): e["total_reward"]
+           for e in res["episodes"] if e["controller"] == "tlacc"}
+    by = {}
+    for e in res["episodes"]:
+        if e["controller"] == row:
+            by.setdefault(e["density"], {}).setdefault(e["seed"], []).append(
+                e["total_reward"] - mpc[(e["density"], e["seed"])])
+    if not by:
+        raise SystemExit(f"{path}: no episodes of the row {row}")
+    print("density,traffic_seeds,mean_diff,median_diff,worst5_share,worst10_share,wins")
+    for density in sorted(by):
+        d = sorted(statistics.fmean(v) for v in by[density].values())
+        lost = sum(x for x in d if x < 0)
+        share = lambda k: sum(min(x, 0.0) for x in d[:k]) / lost if lost < 0 else float("nan")
+        print(f"{density},{len(d)},{statistics.fmean(d):.2f},{statistics.median(d):.2f},"
+              f"{share(5):.2f},{share(10):.2f},{sum(x > 0 for x in d)}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("runs", nargs="+", help="validation results.json files of PASAC runs")
+    ap.add_argument("runs", nargs="*", help="validation results.json files of PASAC runs")
     ap.add_argument(
         "--baseline",
         default="results/tuning/baseline/tlacc-validation.json",
         help="TLACC on the same validation episodes",
     )
     ap.add_argument("--episode", type=int, help="print this episode's terms for every run")
+    ap.add_argument("--results", help="a compare results.json holding the row and TLACC")
+    ap.add_argument("--row", help="the row of --results to split against TLACC")
     args = ap.parse_args()
+    if args.results:
+        if not args.row:
+            ap.error("--results needs --row")
+        split_row(args.results, args.row)
+        return
     base = episodes(args.baseline, "tlacc")
     if args.episode is not None:
         print_episode(args.episode, args.runs, base)
