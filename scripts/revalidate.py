@@ -16,8 +16,10 @@ file is taken as it is, tagged `--tag` (one file) or `<run>__<file stem>` (`<run
     python3 scripts/revalidate.py --summary results/tuning/v200
 
 prints one line a run (mean, paired difference against TLACC with its 95% interval over
-episodes, lane changes, the share of the loss in the 4 worst episodes, the worst episode) and one
-a config (the mean over its seeds, each seed's mean one sample).
+episodes, lane changes, the 4 worst episodes' share of what the lost episodes lose, the worst
+episode), one a config (the mean over its seeds, each seed's mean one sample) and, for base seed
+777, rounds 1-7's configs ranked here beside their 30-episode means (Spearman's rank correlation).
+Build `compare` first: `cargo build --release --example compare`.
 """
 
 import argparse
@@ -98,7 +100,8 @@ def checkpoint_of(run, tag):
             folder = os.path.dirname(folder)
         return run, f"{os.path.basename(folder)}__{name[: -len('.pasac')]}"
     if tag:
-        raise SystemExit(f"{run}: --tag names a lone .pasac file; a run folder is tagged by its name")
+        raise SystemExit(f"{run}: --tag names a lone .pasac file; "
+                         "a run folder is tagged by its name")
     return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
 
 
@@ -121,6 +124,9 @@ def folder_settings(out, episodes, seed):
 def validate(args):
     if args.tag and len(args.runs) > 1:
         raise SystemExit("--tag names one checkpoint; give one .pasac file with it")
+    if not os.path.exists(args.compare):
+        raise SystemExit(f"no compare binary at {args.compare}: "
+                         "cargo build --release --example compare")
     os.makedirs(args.out, exist_ok=True)
     folder_settings(args.out, args.episodes, args.seed)
     base = os.path.join(args.out, "tlacc.csv")
@@ -253,7 +259,9 @@ def main():
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=777, help="the validation base seed")
     ap.add_argument("--tag", help="the tag of a lone .pasac checkpoint")
-    ap.add_argument("--compare", default="target/release/examples/compare")
+    ap.add_argument("--compare",
+                    default=os.path.join(ROOT, "target", "release", "examples", "compare"),
+                    help="the compare binary (default: the workspace's release build)")
     ap.add_argument("--summary", metavar="FOLDER", help="print the table of a folder of CSVs")
     args = ap.parse_args()
     if args.summary:
