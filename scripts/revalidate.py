@@ -153,8 +153,10 @@ def summary(folder):
     print(f"tlacc: {tl:.2f} over {len(base)} episodes\n")
     # worst4_share: the 4 worst episodes' share of every episode's loss to TLACC (the episodes
     # where PASAC does better left out).
+    # jerky_episodes: jerk RMS above 1.5 m/s³ (issue 11's mark); quiet_jerk_rms: the mean jerk
+    # RMS of the episodes with no lane change and no leader-gap cost (free driving).
     print("run,episodes,reward,paired_diff,paired_ci95,lane_changes_per_ep,worst4_share,"
-          "worst_episode,worst_diff")
+          "worst_episode,worst_diff,jerky_episodes,quiet_jerk_rms")
     by_config = defaultdict(list)
     for name in sorted(os.listdir(folder)):
         if not name.endswith(".csv") or name == "tlacc.csv":
@@ -172,8 +174,12 @@ def summary(folder):
         share = sum(min(x, 0.0) for x in d[:4]) / lost if lost < 0 else float("nan")
         changes = statistics.fmean(int(r["lane_changes"]) for r in run.values())
         tag = name[: -len(".csv")]
+        jerky = sum(float(r["jerk_rms"]) > 1.5 for r in run.values())
+        quiet = [float(r["jerk_rms"]) for r in run.values()
+                 if int(r["lane_changes"]) == 0 and float(r["leader_gap"]) == 0.0]
+        quiet_jerk = f"{statistics.fmean(quiet):.2f}" if quiet else "nan"
         print(f"{tag},{n},{mean:.2f},{sum(d) / n:.2f},{half:.2f},{changes:.2f},{share:.2f},"
-              f"{diffs[0][1]},{diffs[0][0]:.1f}")
+              f"{diffs[0][1]},{diffs[0][0]:.1f},{jerky},{quiet_jerk}")
         config, seed, steps, checkpoint = split_tag(tag)
         by_config[(config, steps, checkpoint)].append((seed, tag, mean))
     print("\nconfig,steps,checkpoint,seeds,mean_over_seeds,ci95_over_seeds,seed_means")
