@@ -33,7 +33,8 @@ import sys
 import tempfile
 from collections import defaultdict
 
-TERMS = ["leader_gap", "follower_gap", "speed", "jerk", "lane_change", "collision"]
+from tuning_table import TERMS  # the six reward terms, in results.json's order
+
 FIELDS = ["seed", "total_reward", *TERMS, "avg_speed", "lane_changes", "jerk_rms",
           "cap_interventions", "collided"]
 # Two-sided 95% Student t quantiles by degrees of freedom; between two entries the lower one's
