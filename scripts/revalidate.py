@@ -11,7 +11,8 @@ the same episodes (`<out>/tlacc.csv`, made first if missing):
 
 A run folder is `scripts/tuning-trial.sh`'s (its checkpoint `train/final.pasac`); a `.pasac`
 file is taken as it is, tagged `--tag` (one file) or `<run>__<file stem>` (`<run>/train/` or
-`<run>/` holding it). `--seed 888` validates on the selection set of rounds 7-8 instead. Then
+`<run>/` holding it). `--seed 888` validates on the selection set of rounds 7-8 instead;
+`--density 0.05` or `0.20` at another flow (round 12: the gate is at every density). Then
 
     python3 scripts/revalidate.py --summary results/tuning/v200
 
@@ -53,10 +54,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # Configs from this one on were chosen on many episodes; the ranking against the first 30 is
 # of the earlier ones (rounds 1-7), which were chosen on 30.
 FIRST_CHOSEN_ON_MANY = 67
+# Rounds 1-11 validated at this density alone.
+DEFAULT_DENSITY = 0.11
 
 
-def run_compare(compare, controller, checkpoint, episodes, seed):
-    args = [compare, "--controllers", controller, "--densities", "0.11", "--episodes",
+def run_compare(compare, controller, checkpoint, episodes, seed, density):
+    args = [compare, "--controllers", controller, "--densities", str(density), "--episodes",
             str(episodes), "--seed", str(seed), "--collision-episodes", "0", "--overwrite"]
     if checkpoint:
         args += ["--checkpoint", f"pasac-val={checkpoint}"]
@@ -106,14 +109,19 @@ def checkpoint_of(run, tag):
     return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
 
 
-def folder_settings(out, episodes, seed):
+def read_settings(folder):
+    """A folder's validation set; folders written before `--density` hold 0.11 veh/s."""
+    with open(os.path.join(folder, "settings.json"), encoding="utf-8") as f:
+        return {"density": DEFAULT_DENSITY, **json.load(f)}
+
+
+def folder_settings(out, episodes, seed, density):
     """The folder's validation set, written with its first run and checked on every later one,
     so that every CSV of a folder holds the same episodes as its `tlacc.csv`."""
     path = os.path.join(out, "settings.json")
-    want = {"episodes": episodes, "seed": seed}
+    want = {"episodes": episodes, "seed": seed, "density": density}
     if os.path.exists(path):
-        with open(path, encoding="utf-8") as f:
-            have = json.load(f)
+        have = read_settings(out)
         if have != want:
             raise SystemExit(f"{out} holds validation runs of {have}, not {want}")
     else:
@@ -129,15 +137,17 @@ def validate(args):
         raise SystemExit(f"no compare binary at {args.compare}: "
                          "cargo build --release --example compare")
     os.makedirs(args.out, exist_ok=True)
-    folder_settings(args.out, args.episodes, args.seed)
+    folder_settings(args.out, args.episodes, args.seed, args.density)
     base = os.path.join(args.out, "tlacc.csv")
     if not os.path.exists(base):
-        write_csv(base, run_compare(args.compare, "tlacc", None, args.episodes, args.seed))
+        write_csv(base, run_compare(args.compare, "tlacc", None, args.episodes, args.seed,
+                                         args.density))
     for run in args.runs:
         checkpoint, tag = checkpoint_of(run, args.tag)
         if not os.path.exists(checkpoint):
             raise SystemExit(f"{run}: no checkpoint at {checkpoint}")
-        eps = run_compare(args.compare, "pasac", checkpoint, args.episodes, args.seed)
+        eps = run_compare(args.compare, "pasac", checkpoint, args.episodes, args.seed,
+                          args.density)
         write_csv(os.path.join(args.out, f"{tag}.csv"), eps)
         print(f"{tag}: {statistics.fmean(e['total_reward'] for e in eps):.2f}", flush=True)
 
@@ -151,7 +161,9 @@ def split_tag(tag):
 def summary(folder):
     base = read_csv(os.path.join(folder, "tlacc.csv"))
     tl = statistics.fmean(float(r["total_reward"]) for r in base.values())
-    print(f"tlacc: {tl:.2f} over {len(base)} episodes\n")
+    settings = read_settings(folder)
+    print(f"tlacc: {tl:.2f} over {len(base)} episodes (base seed {settings['seed']}, "
+          f"{settings['density']} veh/s)\n")
     # worst4_share: the 4 worst episodes' share of every episode's loss to TLACC (the episodes
     # where PASAC does better left out).
     # jerky_episodes: jerk RMS above 1.5 m/s³ (issue 11's mark); quiet_jerk_rms: the mean jerk
@@ -192,9 +204,9 @@ def summary(folder):
         seeds = " ".join(s.removeprefix("seed") or "?" for s, _, _ in runs)
         print(f"{config},{steps},{checkpoint},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
               + " ".join(f"{m:.1f}" for m in means))
-    with open(os.path.join(folder, "settings.json"), encoding="utf-8") as f:
-        if json.load(f)["seed"] == 777:
-            against_30(by_config)
+    settings = read_settings(folder)
+    if settings["seed"] == 777 and settings["density"] == DEFAULT_DENSITY:
+        against_30(by_config)
 
 
 def mean_30(tag):
@@ -265,6 +277,8 @@ def main():
     ap.add_argument("--out", default="results/tuning/v200", help="where the episode CSVs go")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=777, help="the validation base seed")
+    ap.add_argument("--density", type=float, default=DEFAULT_DENSITY,
+                    help="the validation traffic's flow, veh/s (one a folder)")
     ap.add_argument("--tag", help="the tag of a lone .pasac checkpoint")
     ap.add_argument("--compare",
                     default=os.path.join(ROOT, "target", "release", "examples", "compare"),
