@@ -5,17 +5,30 @@
 //! empty road costs nothing but the speed and jerk terms, so the set speed (13.89 m/s) held
 //! still is the optimum; behind a leader 1 m/s slower, staying costs 0.32 a step in the speed
 //! term for the rest of the road, a change 4.45 once.
+//!
+//! `TUNED_CHECKPOINTS=GLOB` runs the same tests on a candidate row instead (relative to the
+//! repository root), as a round's rule asks before the row may become the default:
+//! `TUNED_CHECKPOINTS='checkpoints/tuned-r8/seed*/final.pasac' cargo test --release --test
+//! tuned_checkpoints`. Each test checks every checkpoint and names each one that fails.
 
 use std::path::{Path, PathBuf};
 
 use lanechange::eval::controllers::{Controller, PasacController};
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
 use lanechange::eval::probe::{behind_leader, settle};
-use lanechange::eval::rows::default_rows;
+use lanechange::eval::rows::{default_rows, glob};
 use lanechange::traffic_sim::{EpisodeStatus, LeaderDesiredSpeed, StartProtocol};
 
 fn tuned_checkpoints() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if let Ok(pattern) = std::env::var("TUNED_CHECKPOINTS") {
+        let found = glob(&root.join(&pattern)).unwrap();
+        assert!(
+            !found.is_empty(),
+            "TUNED_CHECKPOINTS={pattern} matches no file"
+        );
+        return found;
+    }
     let rows = default_rows(root).unwrap();
     let row = rows
         .into_iter()
@@ -29,19 +42,28 @@ fn tuned_checkpoints() -> Vec<PathBuf> {
 fn every_tuned_checkpoint_settles_within_0_1_m_s_of_the_set_speed_within_10_s_from_either_side() {
     let env = EnvConfig::default();
     let v_safe = env.reward.weights.v_safe;
+    let mut failures = Vec::new();
     for ckpt in tuned_checkpoints() {
         let mut pasac = PasacController::load(&ckpt, &env).unwrap();
         for from in [12.89, 14.89] {
             let s = settle(&mut pasac, &env, from, v_safe, 0.1).unwrap();
             let t = s.settle_time.unwrap_or(f64::INFINITY);
-            assert!(
-                t <= 10.0,
-                "{}: from {from} m/s it stays within 0.1 m/s of {v_safe} only from {t} s (last 10 s at {:.3} m/s)",
-                ckpt.display(),
-                s.settled_speed
-            );
+            if t > 10.0 {
+                failures.push(format!(
+                    "{}: from {from} m/s it stays within 0.1 m/s of {v_safe} only from {t} s (last 10 s at {:.3} m/s)",
+                    ckpt.display(),
+                    s.settled_speed
+                ));
+            }
         }
     }
+    assert_all_pass(&failures);
+}
+
+/// Every checkpoint is checked before the test fails, so that its message names each one that
+/// fails, not only the first.
+fn assert_all_pass(failures: &[String]) {
+    assert!(failures.is_empty(), "\n{}", failures.join("\n"));
 }
 
 #[test]
@@ -51,6 +73,7 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
     let mut cfg = EnvConfig::with_density(0.0);
     cfg.scenario.start = StartProtocol::Typical;
     cfg.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
+    let mut failures = Vec::new();
     for ckpt in tuned_checkpoints() {
         let mut pasac = PasacController::load(&ckpt, &cfg).unwrap();
         let mut env = LaneChangeEnv::new(cfg, 5).unwrap();
@@ -66,19 +89,19 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
                 break s.info.status;
             }
         };
-        assert!(
-            !matches!(status, EpisodeStatus::Collision(_)),
-            "{}",
-            ckpt.display()
-        );
-        assert!(changes >= 1, "{}: never changed lanes", ckpt.display());
-        assert_eq!(
-            env.passed_initial_leader().unwrap(),
-            Some(true),
-            "{}: did not pass the slow leader ({changes} changes)",
-            ckpt.display()
-        );
+        let passed = env.passed_initial_leader().unwrap();
+        if matches!(status, EpisodeStatus::Collision(_)) {
+            failures.push(format!("{}: collided", ckpt.display()));
+        } else if changes == 0 {
+            failures.push(format!("{}: never changed lanes", ckpt.display()));
+        } else if passed != Some(true) {
+            failures.push(format!(
+                "{}: did not pass the slow leader ({changes} changes)",
+                ckpt.display()
+            ));
+        }
     }
+    assert_all_pass(&failures);
 }
 
 #[test]
@@ -89,16 +112,19 @@ fn every_tuned_checkpoints_critics_value_a_change_above_keeping_10_m_behind_a_sl
     // step each) until the ego has braked away the closing speed, then 0.32 a step in the speed
     // term; a change costs 4.45 once.
     let env = EnvConfig::default();
+    let mut failures = Vec::new();
     for ckpt in tuned_checkpoints() {
         let mut pasac = PasacController::load(&ckpt, &env).unwrap();
         let rows = behind_leader(&mut pasac, &env, 12.89, &[10.0]).unwrap();
         let r = &rows[0];
-        assert!(
-            r.q_change > r.q_keep,
-            "{}: Q(change) {} <= Q(keep) {}",
-            ckpt.display(),
-            r.q_change,
-            r.q_keep
-        );
+        if r.q_change <= r.q_keep {
+            failures.push(format!(
+                "{}: Q(change) {} <= Q(keep) {}",
+                ckpt.display(),
+                r.q_change,
+                r.q_keep
+            ));
+        }
     }
+    assert_all_pass(&failures);
 }
