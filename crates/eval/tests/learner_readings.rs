@@ -44,6 +44,20 @@ fn speed_loop(gap_gain: f64) -> ActionReading {
         gain: 0.5,
         lag_s: 0.5,
         gap_gain,
+        near_gain: 0.0,
+        near_band: 0.0,
+    }
+}
+
+/// The same loop, stiffer near the set point: `near_gain` inside `+-near_band` m/s.
+fn stiff_loop(near_gain: f64, near_band: f64) -> ActionReading {
+    ActionReading::SpeedLoop {
+        max_change: 0.5,
+        gain: 0.5,
+        lag_s: 0.5,
+        gap_gain: 0.0,
+        near_gain,
+        near_band,
     }
 }
 
@@ -368,6 +382,63 @@ fn the_speed_loop_alone_settles_on_the_set_speed_from_either_side() {
             }
         }
         assert!(worst_after_8s < 0.1, "from {from}: {worst_after_8s}");
+    }
+}
+
+#[test]
+fn the_set_point_stiffness_adds_near_gain_times_the_clamped_error_by_hand() {
+    use lanechange_eval::probe::free_road_observation;
+    let env = EnvConfig::default();
+    let reading = stiff_loop(2.0, 0.2);
+    // 0.1 m/s below v_safe, inside the band, not accelerating: the target is 0.5 * 0.1 + 2 *
+    // 0.1 = 0.25, the loop adds 0.1 / 0.5 * 0.25 = 0.05 (the plain loop 0.01).
+    let near = free_road_observation(&env, 13.79, 0.0).unwrap();
+    assert!((reading.accel(0.0, &near, &env) - 0.05).abs() < 1e-9);
+    assert!((speed_loop(0.0).accel(0.0, &near, &env) - 0.01).abs() < 1e-9);
+    // 1 m/s above, outside: 0.5 * -1 + 2 * -0.2 = -0.9, so -0.18 (the plain loop -0.1).
+    let far = free_road_observation(&env, 14.89, 0.0).unwrap();
+    assert!((reading.accel(0.0, &far, &env) + 0.18).abs() < 1e-9);
+    assert!((reading.action_for(-0.08, &far, &env) - 0.1).abs() < 1e-9);
+    // A bad band is refused by name, and the plain loop writes neither field.
+    for action in [
+        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = -1.0, near_band = 0.2 } }",
+        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = 2.0 } }",
+        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_band = 0.2 } }",
+    ] {
+        let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("near_"), "{e}");
+    }
+    let json = serde_json::to_string(&speed_loop(0.0)).unwrap();
+    assert!(!json.contains("near_"), "{json}");
+}
+
+#[test]
+fn a_resting_output_holds_u_lag_over_dt_times_the_loops_gain_off_the_set_speed() {
+    use lanechange_eval::env::{Action, LaneChangeEnv};
+    use lanechange_eval::probe::empty_road;
+    // The loop at rest under a constant u_b: a_ego + u_b + dt / lag (gain e - a_ego) = a_ego, so
+    // e = -u_b lag / (dt gain): 0.01 * 0.5 / (0.1 * 0.5) = 0.1 m/s above v_safe with the plain
+    // loop, 0.01 * 0.5 / (0.1 * 2.5) = 0.02 inside the band with near_gain 2.
+    for (near_gain, near_band, offset) in [(0.0, 0.0, 0.1), (2.0, 0.2, 0.02)] {
+        let reading = stiff_loop(near_gain, near_band);
+        let cfg = empty_road(&EnvConfig::default(), 13.89);
+        let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
+        env.reset(1).unwrap();
+        for _ in 0..400 {
+            let obs = env.observation();
+            let accel = reading.accel(0.01, &obs, &cfg);
+            env.step(Action {
+                accel,
+                change_lane: false,
+            })
+            .unwrap();
+        }
+        let held = env.observation().v_ego - 13.89;
+        assert!(
+            (held - offset).abs() < 2e-3,
+            "near_gain {near_gain}: {held} m/s off"
+        );
     }
 }
 

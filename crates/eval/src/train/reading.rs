@@ -35,6 +35,18 @@ pub enum ActionReading {
     /// target is the smaller of the speed law and the gap law `gain (v_p - v_ego) + gap_gain (d_p
     /// - d_safe)`, so that `u = 0` follows a slower leader at `d_safe` (the gap error critically
     /// damped at `gap_gain = gain^2 / 4`, the loop's lag aside) instead of closing on it.
+    ///
+    /// With `near_gain > 0` the speed law is stiffer near the set point: `gain e + near_gain
+    /// clamp(e, -near_band, near_band)` with `e = v_safe - v_ego`, so that a resting output
+    /// `u_b` holds `u_b lag_s / (dt (gain + near_gain))` m/s off `v_safe` inside the band
+    /// instead of `u_b lag_s / (dt gain)`, while far from it the loop asks at most `near_gain
+    /// near_band` m/s² more than the plain law (so the learner keeps its authority to hold a
+    /// speed well below the set one behind a slow leader). Inside the band the loop alone is
+    /// underdamped once `4 (gain + near_gain) lag_s > 1`; a swing at its frequency `omega =
+    /// sqrt((gain + near_gain) / lag_s)` costs `w4 dt omega^2 / w3` of its speed error's cost in
+    /// the jerk term (0.35 at `near_gain = 2` under the default weights). In TOML:
+    /// `action = { speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = 2.0,
+    /// near_band = 0.2 } }`.
     SpeedLoop {
         /// The largest learner change per step, m/s² (> 0).
         max_change: f64,
@@ -45,6 +57,13 @@ pub enum ActionReading {
         /// The gap law's gain, (m/s²) per m (>= 0; 0, the default: the speed law alone).
         #[serde(default, skip_serializing_if = "is_zero")]
         gap_gain: f64,
+        /// The extra gain inside the band around the set speed, (m/s²) per (m/s) (>= 0; 0, the
+        /// default: the plain speed law).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        near_gain: f64,
+        /// The half-width of that band, m/s (> 0 when `near_gain > 0`; 0, the default, else).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        near_band: f64,
     },
 }
 
@@ -74,10 +93,16 @@ impl ActionReading {
                 gain,
                 lag_s,
                 gap_gain,
+                near_gain,
+                near_band,
                 ..
             } => {
                 let weights = &env.reward.weights;
-                let mut target = gain * (weights.v_safe - obs.v_ego);
+                let error = weights.v_safe - obs.v_ego;
+                let mut target = gain * error;
+                if near_gain > 0.0 {
+                    target += near_gain * error.clamp(-near_band, near_band);
+                }
                 if gap_gain > 0.0 && obs.d_p < env.sim.sensing_range {
                     let gap_law =
                         gain * (obs.v_p - obs.v_ego) + gap_gain * (obs.d_p - weights.d_safe);
@@ -129,8 +154,26 @@ impl ActionReading {
                 gain,
                 lag_s,
                 gap_gain,
+                near_gain,
+                near_band,
             } => {
                 positive("action.speed_loop.max_change", max_change)?;
+                if !(near_gain.is_finite() && near_gain >= 0.0) {
+                    return Err(invalid(
+                        "action.speed_loop.near_gain",
+                        format!("must be finite and >= 0, got {near_gain}"),
+                    ));
+                }
+                if near_gain > 0.0 {
+                    positive("action.speed_loop.near_band", near_band)?;
+                } else if near_band != 0.0 {
+                    return Err(invalid(
+                        "action.speed_loop.near_band",
+                        format!(
+                            "is read only with near_gain > 0, got {near_band} with near_gain 0"
+                        ),
+                    ));
+                }
                 positive("action.speed_loop.gain", gain)?;
                 if !(gap_gain.is_finite() && gap_gain >= 0.0) {
                     return Err(invalid(
