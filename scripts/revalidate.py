@@ -20,7 +20,9 @@ prints one line a run (mean, paired difference against TLACC with its 95% interv
 episodes, lane changes, the 4 worst episodes' share of what the lost episodes lose, the worst
 episode), one a config (the mean over its seeds, each seed's mean one sample) and, for base seed
 777, rounds 1-7's configs ranked here beside their 30-episode means (Spearman's rank correlation).
-Build `compare` first: `cargo build --release --example compare`.
+`--summary FOLDER --split TAG` splits one run against TLACC by reward term, over all episodes
+and by which of the two changed lanes (round 13). Build `compare` first: `cargo build --release
+--example compare`.
 """
 
 import argparse
@@ -209,6 +211,28 @@ def summary(folder):
         against_30(by_config)
 
 
+def split(folder, tag):
+    """One run against TLACC by reward term: over all the folder's episodes, then by which of the
+    two changed lanes in the episode, each group's sum divided by the number of episodes (so the
+    groups add up to the whole)."""
+    base = read_csv(os.path.join(folder, "tlacc.csv"))
+    run = read_csv(os.path.join(folder, f"{tag}.csv"))
+    if set(run) != set(base):
+        raise SystemExit(f"{tag}: not the episodes of tlacc.csv")
+    n = len(base)
+    groups = {"all episodes": list(run)}
+    for mine, theirs, name in [(1, 0, "PASAC changes, TLACC not"), (1, 1, "both change"),
+                               (0, 0, "neither changes"), (0, 1, "TLACC changes, PASAC not")]:
+        groups[name] = [s for s in run if (int(run[s]["lane_changes"]) > 0) == bool(mine)
+                        and (int(base[s]["lane_changes"]) > 0) == bool(theirs)]
+    print(f"{tag} against TLACC, per episode over {n} (PASAC - TLACC; positive is better)")
+    print("group,episodes,total," + ",".join(TERMS))
+    for name, seeds in groups.items():
+        diff = [sum(float(run[s][t]) - float(base[s][t]) for s in seeds) / n
+                for t in ["total_reward", *TERMS]]
+        print(f"{name},{len(seeds)}," + ",".join(f"{d:+.2f}" for d in diff))
+
+
 def mean_30(tag):
     """A run's mean over rounds 1-7's 30 validation episodes (results/tuning/<tag>.json)."""
     path = os.path.join(ROOT, "results", "tuning", f"{tag}.json")
@@ -284,8 +308,14 @@ def main():
                     default=os.path.join(ROOT, "target", "release", "examples", "compare"),
                     help="the compare binary (default: the workspace's release build)")
     ap.add_argument("--summary", metavar="FOLDER", help="print the table of a folder of CSVs")
+    ap.add_argument("--split", metavar="TAG",
+                    help="with --summary: one run against TLACC by term and by who changed lanes")
     args = ap.parse_args()
-    if args.summary:
+    if args.split and not args.summary:
+        ap.error("--split reads the folder given by --summary")
+    if args.split:
+        split(args.summary, args.split)
+    elif args.summary:
         summary(args.summary)
     elif args.runs:
         validate(args)
