@@ -48,7 +48,7 @@ fn every_tuned_checkpoint_settles_within_0_1_m_s_of_the_set_speed_within_10_s_fr
         for from in [12.89, 14.89] {
             let s = settle(&mut pasac, &env, from, v_safe, 0.1).unwrap();
             let t = s.settle_time.unwrap_or(f64::INFINITY);
-            if t > 10.0 {
+            if t.is_nan() || t > 10.0 {
                 failures.push(format!(
                     "{}: from {from} m/s it stays within 0.1 m/s of {v_safe} only from {t} s (last 10 s at {:.3} m/s)",
                     ckpt.display(),
@@ -89,12 +89,11 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
                 break s.info.status;
             }
         };
-        let passed = env.passed_initial_leader().unwrap();
         if matches!(status, EpisodeStatus::Collision(_)) {
             failures.push(format!("{}: collided", ckpt.display()));
         } else if changes == 0 {
             failures.push(format!("{}: never changed lanes", ckpt.display()));
-        } else if passed != Some(true) {
+        } else if env.passed_initial_leader().unwrap() != Some(true) {
             failures.push(format!(
                 "{}: did not pass the slow leader ({changes} changes)",
                 ckpt.display()
@@ -117,7 +116,7 @@ fn every_tuned_checkpoints_critics_value_a_change_above_keeping_10_m_behind_a_sl
         let mut pasac = PasacController::load(&ckpt, &env).unwrap();
         let rows = behind_leader(&mut pasac, &env, 12.89, &[10.0]).unwrap();
         let r = &rows[0];
-        if r.q_change <= r.q_keep {
+        if r.q_change.is_nan() || r.q_keep.is_nan() || r.q_change <= r.q_keep {
             failures.push(format!(
                 "{}: Q(change) {} <= Q(keep) {}",
                 ckpt.display(),

@@ -400,14 +400,23 @@ fn the_set_point_stiffness_adds_near_gain_times_the_clamped_error_by_hand() {
     assert!((reading.accel(0.0, &far, &env) + 0.18).abs() < 1e-9);
     assert!((reading.action_for(-0.08, &far, &env) - 0.1).abs() < 1e-9);
     // A bad band is refused by name, and the plain loop writes neither field.
-    for action in [
-        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = -1.0, near_band = 0.2 } }",
-        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = 2.0 } }",
-        "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_band = 0.2 } }",
+    for (action, field) in [
+        (
+            "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = -1.0, near_band = 0.2 } }",
+            "near_gain",
+        ),
+        (
+            "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = 2.0 } }",
+            "near_band",
+        ),
+        (
+            "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_band = 0.2 } }",
+            "near_band",
+        ),
     ] {
         let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
         let e = cfg.validate().unwrap_err().to_string();
-        assert!(e.contains("near_"), "{e}");
+        assert!(e.contains(field), "{e}");
     }
     let json = serde_json::to_string(&speed_loop(0.0)).unwrap();
     assert!(!json.contains("near_"), "{json}");
