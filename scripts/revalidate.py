@@ -206,7 +206,6 @@ def summary(folder):
         seeds = " ".join(s.removeprefix("seed") or "?" for s, _, _ in runs)
         print(f"{config},{steps},{checkpoint},{seeds},{statistics.fmean(means):.2f},{half:.2f},"
               + " ".join(f"{m:.1f}" for m in means))
-    settings = read_settings(folder)
     if settings["seed"] == 777 and settings["density"] == DEFAULT_DENSITY:
         against_30(by_config)
 

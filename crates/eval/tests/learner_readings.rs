@@ -39,26 +39,54 @@ fn the_centred_reading_is_the_deviation_from_the_set_point_by_hand() {
 /// The speed loop of the round-5 and round-6 configs (critically damped at 1 rad/s) with
 /// `gap_gain`.
 fn speed_loop(gap_gain: f64) -> ActionReading {
+    loop_with(gap_gain, 0.0, 0.0)
+}
+
+/// The same loop, stiffer near the set point: `near_gain` inside `+-near_band` m/s.
+fn stiff_loop(near_gain: f64, near_band: f64) -> ActionReading {
+    loop_with(0.0, near_gain, near_band)
+}
+
+fn loop_with(gap_gain: f64, near_gain: f64, near_band: f64) -> ActionReading {
     ActionReading::SpeedLoop {
         max_change: 0.5,
         gain: 0.5,
         lag_s: 0.5,
         gap_gain,
-        near_gain: 0.0,
-        near_band: 0.0,
-    }
-}
-
-/// The same loop, stiffer near the set point: `near_gain` inside `+-near_band` m/s.
-fn stiff_loop(near_gain: f64, near_band: f64) -> ActionReading {
-    ActionReading::SpeedLoop {
-        max_change: 0.5,
-        gain: 0.5,
-        lag_s: 0.5,
-        gap_gain: 0.0,
         near_gain,
         near_band,
     }
+}
+
+/// Each `action = ...` TOML value fails validation with an error naming its field.
+fn assert_refused_by_name(cases: &[(&str, &str)]) {
+    for (action, field) in cases {
+        let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+    }
+}
+
+/// The ego's speed after each of `steps` steps on the empty road from `from` m/s, commanded by
+/// `reading` under the constant learner output `u`.
+fn speeds_under_the_loop(reading: ActionReading, u: f64, from: f64, steps: usize) -> Vec<f64> {
+    use lanechange_eval::env::{Action, LaneChangeEnv};
+    use lanechange_eval::probe::empty_road;
+    let cfg = empty_road(&EnvConfig::default(), from);
+    let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
+    env.reset(1).unwrap();
+    (0..steps)
+        .map(|_| {
+            let accel = reading.accel(u, &env.observation(), &cfg);
+            let s = env
+                .step(Action {
+                    accel,
+                    change_lane: false,
+                })
+                .unwrap();
+            s.obs.v_ego
+        })
+        .collect()
 }
 
 fn save(dir: &std::path::Path, cfg: Option<&TrainConfig>) -> std::path::PathBuf {
@@ -332,7 +360,7 @@ fn the_speed_loop_commands_a_ego_plus_u_plus_its_lag_toward_gain_times_the_error
     // Clipped to the ego's limits like every reading.
     assert_eq!(reading.accel(10.0, &obs, &env), env.sim.ego.a_max);
     // Bad loops are refused by name.
-    for (action, field) in [
+    assert_refused_by_name(&[
         (
             "{ speed_loop = { max_change = 0.5, gain = 0.0, lag_s = 0.5 } }",
             "gain",
@@ -349,38 +377,19 @@ fn the_speed_loop_commands_a_ego_plus_u_plus_its_lag_toward_gain_times_the_error
             "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, gap_gain = -0.1 } }",
             "gap_gain",
         ),
-    ] {
-        let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
-        let e = cfg.validate().unwrap_err().to_string();
-        assert!(e.contains(field), "{e}");
-    }
+    ]);
 }
 
 #[test]
 fn the_speed_loop_alone_settles_on_the_set_speed_from_either_side() {
-    use lanechange_eval::env::{Action, LaneChangeEnv};
-    use lanechange_eval::probe::empty_road;
     // gain 0.5 /s, lag 0.5 s: critically damped (4 * 0.5 * 0.5 = 1) at omega = 1 rad/s, so a 1
     // m/s error is (1 + t) e^-t of itself after t s: 0.017 m/s after 6 s, 5e-4 after 10 s.
-    let reading = speed_loop(0.0);
     for from in [12.89, 14.89] {
-        let cfg = empty_road(&EnvConfig::default(), from);
-        let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
-        env.reset(1).unwrap();
-        let mut worst_after_8s: f64 = 0.0;
-        for step in 0..150 {
-            let obs = env.observation();
-            let accel = reading.accel(0.0, &obs, &cfg);
-            let s = env
-                .step(Action {
-                    accel,
-                    change_lane: false,
-                })
-                .unwrap();
-            if step >= 80 {
-                worst_after_8s = worst_after_8s.max((s.obs.v_ego - 13.89).abs());
-            }
-        }
+        let speeds = speeds_under_the_loop(speed_loop(0.0), 0.0, from, 150);
+        let worst_after_8s = speeds[80..]
+            .iter()
+            .map(|v| (v - 13.89).abs())
+            .fold(0.0, f64::max);
         assert!(worst_after_8s < 0.1, "from {from}: {worst_after_8s}");
     }
 }
@@ -400,7 +409,7 @@ fn the_set_point_stiffness_adds_near_gain_times_the_clamped_error_by_hand() {
     assert!((reading.accel(0.0, &far, &env) + 0.18).abs() < 1e-9);
     assert!((reading.action_for(-0.08, &far, &env) - 0.1).abs() < 1e-9);
     // A bad band is refused by name, and the plain loop writes neither field.
-    for (action, field) in [
+    assert_refused_by_name(&[
         (
             "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_gain = -1.0, near_band = 0.2 } }",
             "near_gain",
@@ -413,37 +422,19 @@ fn the_set_point_stiffness_adds_near_gain_times_the_clamped_error_by_hand() {
             "{ speed_loop = { max_change = 0.5, gain = 0.5, lag_s = 0.5, near_band = 0.2 } }",
             "near_band",
         ),
-    ] {
-        let cfg: TrainConfig = toml::from_str(&format!("action = {action}")).unwrap();
-        let e = cfg.validate().unwrap_err().to_string();
-        assert!(e.contains(field), "{e}");
-    }
+    ]);
     let json = serde_json::to_string(&speed_loop(0.0)).unwrap();
     assert!(!json.contains("near_"), "{json}");
 }
 
 #[test]
 fn a_resting_output_holds_u_lag_over_dt_times_the_loops_gain_off_the_set_speed() {
-    use lanechange_eval::env::{Action, LaneChangeEnv};
-    use lanechange_eval::probe::empty_road;
     // The loop at rest under a constant u_b: a_ego + u_b + dt / lag (gain e - a_ego) = a_ego, so
     // e = -u_b lag / (dt gain): 0.01 * 0.5 / (0.1 * 0.5) = 0.1 m/s above v_safe with the plain
     // loop, 0.01 * 0.5 / (0.1 * 2.5) = 0.02 inside the band with near_gain 2.
     for (near_gain, near_band, offset) in [(0.0, 0.0, 0.1), (2.0, 0.2, 0.02)] {
-        let reading = stiff_loop(near_gain, near_band);
-        let cfg = empty_road(&EnvConfig::default(), 13.89);
-        let mut env = LaneChangeEnv::new(cfg, 1).unwrap();
-        env.reset(1).unwrap();
-        for _ in 0..400 {
-            let obs = env.observation();
-            let accel = reading.accel(0.01, &obs, &cfg);
-            env.step(Action {
-                accel,
-                change_lane: false,
-            })
-            .unwrap();
-        }
-        let held = env.observation().v_ego - 13.89;
+        let speeds = speeds_under_the_loop(stiff_loop(near_gain, near_band), 0.01, 13.89, 400);
+        let held = speeds[399] - 13.89;
         assert!(
             (held - offset).abs() < 2e-3,
             "near_gain {near_gain}: {held} m/s off"
