@@ -9,8 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actor_heads::{CodedHeads, actor_dim};
 use crate::adam::{Adam, AdamMode};
-use crate::config::ParamHeads;
-use crate::config::PasacConfig;
+use crate::config::{CriticReduction, ParamHeads, PasacConfig};
 use crate::critic_view::{ExecutedView, critic_action_dim};
 use crate::error::{AgentError, DataError, check_finite, check_len};
 use crate::nets::{LayerTensors, Mlp, NetworkSizes, Networks, ensemble_forward, mlp_forward};
@@ -30,7 +29,8 @@ pub struct UpdateStats {
     pub q_loss: f32,
     /// `0.5 * MSE(V(s), min(Q1, Q2)(s, a~pi) - alpha * log pi(a|s))`.
     pub v_loss: f32,
-    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))`, plus the temporal smoothness term
+    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))` (the critics' mean in place of their
+    /// minimum under [`PasacConfig::actor_q`](crate::PasacConfig::actor_q) = `mean`), plus the temporal smoothness term
     /// when [`PasacConfig::temporal_smoothness`](crate::PasacConfig::temporal_smoothness) is set.
     pub actor_loss: f32,
     /// The temperature loss when alpha is learned.
@@ -852,9 +852,13 @@ impl Agent {
             None => u,
         };
         let xn = Tensor::cat(vec![obs_ad.clone(), u], 1);
-        let q_pi = ensemble_forward(&critic_frozen, xn)
-            .min_dim(0)
-            .reshape([bsz, 1]);
+        let q_fresh = ensemble_forward(&critic_frozen, xn);
+        let q_pi = q_fresh.clone().min_dim(0).reshape([bsz, 1]);
+        // V's target keeps the minimum whatever the actor follows.
+        let q_actor = match self.config.actor_q {
+            CriticReduction::Min => q_pi.clone(),
+            CriticReduction::Mean => q_fresh.mean_dim(0).reshape([bsz, 1]),
+        };
         let v = mlp_forward(&value_p, obs_ad);
 
         let q_loss = (q.clone() - y.reshape([1, bsz, 1]).autodiff())
@@ -865,7 +869,7 @@ impl Agent {
             .square()
             .mean()
             .mul_scalar(0.5);
-        let actor_loss = (alpha_logp - q_pi).mean();
+        let actor_loss = (alpha_logp - q_actor).mean();
         let actor_loss = match smoothness {
             Some(term) => actor_loss + term,
             None => actor_loss,

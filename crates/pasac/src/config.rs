@@ -131,6 +131,15 @@ pub struct PasacConfig {
     /// arithmetic per update (in one fused pass). Omitted from serialised configs while 2.
     #[serde(skip_serializing_if = "is_twin")]
     pub critics: usize,
+    /// How the actor's objective reduces the critics' values of its fresh actions to one.
+    /// Default [`CriticReduction::Min`] (the paper's `min(Q1, Q2)`). [`CriticReduction::Mean`]
+    /// averages them, as REDQ's actor does (Chen et al., ICLR 2021, "Randomized Ensembled Double
+    /// Q-Learning"): with several critics the actor then follows their shared ranking of actions
+    /// rather than the most pessimistic one's, whose noise it can chase from state to state, while
+    /// V's target keeps the minimum over all of them (REDQ's takes it over a random pair). Omitted
+    /// from serialised configs while `Min`.
+    #[serde(skip_serializing_if = "CriticReduction::is_default")]
+    pub actor_q: CriticReduction,
     /// A temperature of its own for the discrete weights' log-probability. `None` (default): one
     /// temperature, [`alpha`](Self::alpha), on the whole output's log-probability (the paper's).
     /// `Some(a)`: `alpha` weighs the continuous parameters' log-probability and `a` the
@@ -249,6 +258,25 @@ impl LrSchedule {
     }
 }
 
+/// How an ensemble of critics' values of one action become one value
+/// ([`PasacConfig::actor_q`]). In TOML: `actor_q = "mean"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CriticReduction {
+    /// The smallest: pessimistic where the critics disagree (clipped double Q, Fujimoto et al.
+    /// 2018, and SAC's twin).
+    #[default]
+    Min,
+    /// The mean: the critics' errors average out rather than the lowest one deciding.
+    Mean,
+}
+
+impl CriticReduction {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
 /// How the actor's last layer yields the per-action parameters (its weights and the shared
 /// parameters always have one output each).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -350,6 +378,7 @@ impl Default for PasacConfig {
             critic_lr_schedule: None,
             actor_average_tau: None,
             critics: 2,
+            actor_q: CriticReduction::Min,
             alpha_discrete: None,
             target_entropy_discrete: None,
             n_step: 1,

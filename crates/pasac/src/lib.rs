@@ -105,7 +105,8 @@
 //! The critics are fused: each layer holds every Q network's weights as one `[critics, in, out]`
 //! tensor and runs as one batched product (`critics = 2`, the twin, unless
 //! [`PasacConfig::critics`] asks for a larger ensemble, whose minimum then replaces `min(Q1,
-//! Q2)` above). The V target and all acting run without autodiff.
+//! Q2)` above; [`PasacConfig::actor_q`] = `mean` gives the actor their mean instead, REDQ's
+//! actor). The V target and all acting run without autodiff.
 //! Adam is `torch.optim.Adam`'s arithmetic; on CPU backends it runs as one fused host loop per
 //! tensor ([`adam`]).
 //!
@@ -153,7 +154,7 @@ pub mod toy;
 
 pub use agent::{Agent, UpdateGradients, UpdateStats};
 pub use burn::tensor::Device;
-pub use config::{CriticInput, LrSchedule, ParamHeads, PasacConfig};
+pub use config::{CriticInput, CriticReduction, LrSchedule, ParamHeads, PasacConfig};
 pub use env::{
     Environment, StepOutcome, TrainError, TrainEvent, TrainOutcome, TrainSummary, evaluate, train,
 };

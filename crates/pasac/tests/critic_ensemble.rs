@@ -13,7 +13,7 @@ use burn::module::Param;
 use burn::tensor::{Tensor, TensorData};
 use common::small;
 use pasac::nets::{Mlp, Networks};
-use pasac::{Agent, PasacConfig};
+use pasac::{Agent, CriticReduction, PasacConfig};
 
 const C: [f32; 5] = [3.0, 2.0, 1.5, -0.5, 4.0];
 const V_NEXT: f32 = 0.5;
@@ -206,4 +206,52 @@ fn state_value_is_v() {
     agent.set_networks(nets).unwrap();
     assert_eq!(agent.state_value(&[0.9, -0.1]).unwrap(), -1.25);
     assert!(agent.state_value(&[0.9]).is_err());
+}
+
+/// Under `actor_q = "mean"` the actor's loss subtracts the critics' mean, here
+/// `(3 + 2 + 1.5 - 0.5) / 4 = 1.5` against the minimum's -0.5, while the critics' and V's
+/// losses are those of the minimum (V's target keeps it): the same networks, batch and noise
+/// under both readings.
+#[test]
+fn the_mean_reading_moves_the_actor_and_leaves_the_targets() {
+    let step = |actor_q| {
+        let mut agent = small::agent(PasacConfig {
+            critics: 4,
+            actor_q,
+            learn_alpha: false,
+            alpha: 0.2,
+            ..Default::default()
+        });
+        let nets = constant_outputs(&agent);
+        agent.set_networks(nets).unwrap();
+        agent
+            .update_on_batch(&small::batch(), &small::eps())
+            .unwrap()
+            .0
+    };
+    let (min, mean) = (step(CriticReduction::Min), step(CriticReduction::Mean));
+    let hand_min = -0.2 * min.entropy - (-0.5);
+    let hand_mean = -0.2 * mean.entropy - 1.5;
+    assert!(
+        (min.actor_loss - hand_min).abs() <= 1e-5,
+        "min: actor_loss {} against the hand value {hand_min}",
+        min.actor_loss
+    );
+    assert!(
+        (mean.actor_loss - hand_mean).abs() <= 1e-5,
+        "mean: actor_loss {} against the hand value {hand_mean}",
+        mean.actor_loss
+    );
+    assert_eq!(min.entropy, mean.entropy, "the same sample under both");
+    assert_eq!(min.q_loss, mean.q_loss);
+    assert_eq!(min.v_loss, mean.v_loss, "V's target is the minimum under both");
+}
+
+#[test]
+fn the_mean_reading_reads_from_toml_and_is_omitted_while_min() {
+    let config: PasacConfig = toml::from_str("critics = 5\nactor_q = \"mean\"").unwrap();
+    assert_eq!(config.actor_q, CriticReduction::Mean);
+    let twin = serde_json::to_string(&PasacConfig::default()).unwrap();
+    assert!(!twin.contains("actor_q"), "{twin}");
+    assert!(toml::from_str::<PasacConfig>("actor_q = \"median\"").is_err());
 }
