@@ -481,7 +481,9 @@ impl pasac::Environment for PasacEnv {
 }
 
 /// The `train_config.json` that [`train`] wrote beside `checkpoint`: `None` without one, an error
-/// naming the file when it cannot be read or does not parse.
+/// naming the file when it cannot be read, does not parse or holds a value
+/// [`TrainConfig::validate`] refuses (a hand-edited file would otherwise build its controller
+/// from it).
 pub fn trained_config(checkpoint: &Path) -> Result<Option<TrainConfig>> {
     let Some(dir) = checkpoint.parent() else {
         return Ok(None);
@@ -492,9 +494,12 @@ pub fn trained_config(checkpoint: &Path) -> Result<Option<TrainConfig>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(io(&path)(e)),
     };
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|e| invalid("train_config.json", format!("{}: {e}", path.display())))
+    let config: TrainConfig = serde_json::from_str(&text)
+        .map_err(|e| invalid("train_config.json", format!("{}: {e}", path.display())))?;
+    config
+        .validate()
+        .map_err(|e| invalid("train_config.json", format!("{}: {e}", path.display())))?;
+    Ok(Some(config))
 }
 
 /// Reads a training log written by [`train`].
@@ -509,6 +514,34 @@ pub fn read_log(path: &Path) -> Result<Vec<TrainLogRow>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn trained_config_refuses_a_value_validate_refuses_and_names_the_file() {
+        let dir = std::env::temp_dir().join(format!("lanechange-trained-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let checkpoint = dir.join("final.pasac");
+        let mut config = TrainConfig::default();
+        std::fs::write(
+            dir.join("train_config.json"),
+            serde_json::to_string(&config).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(trained_config(&checkpoint).unwrap(), Some(config.clone()));
+        // A discount above 1 parses as an f32 but is no discount.
+        config.pasac.gamma = 1.5;
+        std::fs::write(
+            dir.join("train_config.json"),
+            serde_json::to_string(&config).unwrap(),
+        )
+        .unwrap();
+        let e = trained_config(&checkpoint).unwrap_err().to_string();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(
+            e.contains("train_config.json") && e.contains("gamma"),
+            "{e}"
+        );
+        assert!(e.contains(&dir.display().to_string()), "{e}");
+    }
 
     #[test]
     fn the_speed_potential_with_a_horizon_reads_what_the_leader_allows_by_hand() {

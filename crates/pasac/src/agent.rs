@@ -29,8 +29,8 @@ pub struct UpdateStats {
     pub q_loss: f32,
     /// `0.5 * MSE(V(s), min(Q1, Q2)(s, a~pi) - alpha * log pi(a|s))`.
     pub v_loss: f32,
-    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))` (the critics' mean in place of their
-    /// minimum under [`PasacConfig::actor_q`](crate::PasacConfig::actor_q) = `mean`), plus the temporal smoothness term
+    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))` (the critics' reduction
+    /// [`PasacConfig::actor_q`](crate::PasacConfig::actor_q) in place of their minimum), plus the temporal smoothness term
     /// when [`PasacConfig::temporal_smoothness`](crate::PasacConfig::temporal_smoothness) is set.
     pub actor_loss: f32,
     /// The temperature loss when alpha is learned.
@@ -858,6 +858,17 @@ impl Agent {
         let q_actor = match self.config.actor_q {
             CriticReduction::Min => q_pi.clone(),
             CriticReduction::Mean => q_fresh.mean_dim(0).reshape([bsz, 1]),
+            CriticReduction::LowerBound { stds } => {
+                let mean = q_fresh.clone().mean_dim(0);
+                // The small floor keeps sqrt's derivative finite where the critics agree
+                // exactly (the deviations' zero then multiplies it).
+                let std = (q_fresh - mean.clone())
+                    .square()
+                    .mean_dim(0)
+                    .add_scalar(1e-12)
+                    .sqrt();
+                (mean - std.mul_scalar(stds)).reshape([bsz, 1])
+            }
         };
         let v = mlp_forward(&value_p, obs_ad);
 

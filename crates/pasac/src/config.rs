@@ -134,10 +134,11 @@ pub struct PasacConfig {
     /// How the actor's objective reduces the critics' values of its fresh actions to one.
     /// Default [`CriticReduction::Min`] (the paper's `min(Q1, Q2)`). [`CriticReduction::Mean`]
     /// averages them, as REDQ's actor does (Chen et al., ICLR 2021, "Randomized Ensembled Double
-    /// Q-Learning"): with several critics the actor then follows their shared ranking of actions
-    /// rather than the most pessimistic one's, whose noise it can chase from state to state, while
-    /// V's target keeps the minimum over all of them (REDQ's takes it over a random pair). Omitted
-    /// from serialised configs while `Min`.
+    /// Q-Learning"): the actor then follows their average ranking of actions rather than the
+    /// lowest critic's, without the minimum's pessimism, while V's target keeps the minimum over
+    /// all of them (REDQ's takes it over a random pair).
+    /// [`CriticReduction::LowerBound`] sets the pessimism between the two. Omitted from
+    /// serialised configs while `Min`.
     #[serde(skip_serializing_if = "CriticReduction::is_default")]
     pub actor_q: CriticReduction,
     /// A temperature of its own for the discrete weights' log-probability. `None` (default): one
@@ -260,7 +261,7 @@ impl LrSchedule {
 
 /// How an ensemble of critics' values of one action become one value
 /// ([`PasacConfig::actor_q`]). In TOML: `actor_q = "mean"`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CriticReduction {
     /// The smallest: pessimistic where the critics disagree (clipped double Q, Fujimoto et al.
@@ -269,11 +270,32 @@ pub enum CriticReduction {
     Min,
     /// The mean: the critics' errors average out rather than the lowest one deciding.
     Mean,
+    /// The mean minus `stds` times the critics' standard deviation (over the critics, divided
+    /// by their number): a lower confidence bound whose pessimism is set apart from the
+    /// ensemble's size, as Tactical Optimism and Pessimism's actor (Moskovitz et al., NeurIPS
+    /// 2021) sets it on the twin. With two critics `stds = 1` is their minimum, since
+    /// `mean - |Q1 - Q2| / 2 = min(Q1, Q2)`. In TOML: `actor_q = { lower-bound = { stds = 0.6 } }`.
+    LowerBound {
+        /// Standard deviations below the mean, finite and >= 0 (0 is the mean).
+        stds: f32,
+    },
 }
 
 impl CriticReduction {
     fn is_default(&self) -> bool {
         *self == Self::default()
+    }
+
+    fn validate(&self, field: &'static str) -> Result<(), ConfigError> {
+        if let Self::LowerBound { stds } = *self {
+            if !(stds.is_finite() && stds >= 0.0) {
+                return Err(err(
+                    field,
+                    format!("lower-bound: stds must be finite and >= 0, got {stds}"),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -512,6 +534,7 @@ impl PasacConfig {
                 format!("must be >= 0, got {}", self.temporal_smoothness),
             ));
         }
+        self.actor_q.validate("actor_q")?;
         if self.critics < 2 {
             return Err(err(
                 "critics",

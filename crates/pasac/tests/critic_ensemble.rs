@@ -244,7 +244,10 @@ fn the_mean_reading_moves_the_actor_and_leaves_the_targets() {
     );
     assert_eq!(min.entropy, mean.entropy, "the same sample under both");
     assert_eq!(min.q_loss, mean.q_loss);
-    assert_eq!(min.v_loss, mean.v_loss, "V's target is the minimum under both");
+    assert_eq!(
+        min.v_loss, mean.v_loss,
+        "V's target is the minimum under both"
+    );
 }
 
 #[test]
@@ -254,4 +257,52 @@ fn the_mean_reading_reads_from_toml_and_is_omitted_while_min() {
     let twin = serde_json::to_string(&PasacConfig::default()).unwrap();
     assert!(!twin.contains("actor_q"), "{twin}");
     assert!(toml::from_str::<PasacConfig>("actor_q = \"median\"").is_err());
+}
+
+/// The lower bound `mean - stds * std` by hand on `C[..4] = [3, 2, 1.5, -0.5]`: mean 1.5,
+/// squared deviations 2.25, 0.25, 0, 4, so the population variance 6.5 / 4 = 1.625 and with
+/// `stds = 0.6` the bound 1.5 - 0.6 * 1.274755 = 0.735147; on the twin `[3, 2]` with `stds = 1`
+/// it is the minimum, 2.5 - 0.5 = 2.
+#[test]
+fn the_lower_bound_reading_is_mean_minus_stds_deviations() {
+    let step = |critics, stds| {
+        let mut agent = small::agent(PasacConfig {
+            critics,
+            actor_q: CriticReduction::LowerBound { stds },
+            learn_alpha: false,
+            alpha: 0.2,
+            ..Default::default()
+        });
+        let nets = constant_outputs(&agent);
+        agent.set_networks(nets).unwrap();
+        agent
+            .update_on_batch(&small::batch(), &small::eps())
+            .unwrap()
+            .0
+    };
+    for (critics, stds, bound) in [(4, 0.6, 0.735_147), (2, 1.0, 2.0), (4, 0.0, 1.5)] {
+        let stats = step(critics, stds);
+        let hand = -0.2 * stats.entropy - bound;
+        assert!(
+            (stats.actor_loss - hand).abs() <= 1e-5,
+            "{critics} critics, {stds} stds: actor_loss {} against the hand value {hand}",
+            stats.actor_loss
+        );
+    }
+}
+
+#[test]
+fn the_lower_bound_refuses_a_negative_or_nan_width_by_name() {
+    for stds in [-0.1, f32::NAN, f32::INFINITY] {
+        let config = PasacConfig {
+            actor_q: CriticReduction::LowerBound { stds },
+            ..Default::default()
+        };
+        let e = config.validate().unwrap_err();
+        assert_eq!(e.field, "actor_q", "{stds}");
+        assert!(e.reason.contains("stds"), "{}", e.reason);
+    }
+    let config: PasacConfig =
+        toml::from_str("critics = 5\nactor_q = { lower-bound = { stds = 0.6 } }").unwrap();
+    assert_eq!(config.actor_q, CriticReduction::LowerBound { stds: 0.6 });
 }
