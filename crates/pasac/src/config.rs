@@ -287,15 +287,13 @@ impl CriticReduction {
     }
 
     fn validate(&self, field: &'static str) -> Result<(), ConfigError> {
-        if let Self::LowerBound { stds } = *self {
-            if !(stds.is_finite() && stds >= 0.0) {
-                return Err(err(
-                    field,
-                    format!("lower-bound: stds must be finite and >= 0, got {stds}"),
-                ));
-            }
+        match *self {
+            Self::LowerBound { stds } if !(stds.is_finite() && stds >= 0.0) => Err(err(
+                field,
+                format!("lower-bound: stds must be finite and >= 0, got {stds}"),
+            )),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 

@@ -105,8 +105,8 @@
 //! The critics are fused: each layer holds every Q network's weights as one `[critics, in, out]`
 //! tensor and runs as one batched product (`critics = 2`, the twin, unless
 //! [`PasacConfig::critics`] asks for a larger ensemble, whose minimum then replaces `min(Q1,
-//! Q2)` above; [`PasacConfig::actor_q`] = `mean` gives the actor their mean instead, REDQ's
-//! actor). The V target and all acting run without autodiff.
+//! Q2)` above; [`PasacConfig::actor_q`] gives the actor their mean instead, REDQ's actor,
+//! or a lower bound between the two). The V target and all acting run without autodiff.
 //! Adam is `torch.optim.Adam`'s arithmetic; on CPU backends it runs as one fused host loop per
 //! tensor ([`adam`]).
 //!
