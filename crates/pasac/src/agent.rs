@@ -854,7 +854,14 @@ impl Agent {
         let xn = Tensor::cat(vec![obs_ad.clone(), u], 1);
         let q_fresh = ensemble_forward(&critic_frozen, xn);
         let q_pi = q_fresh.clone().min_dim(0).reshape([bsz, 1]);
-        // V's target keeps the minimum whatever the actor follows.
+        // V's target keeps a minimum whatever the actor follows: over all the critics, or the
+        // first `value_critics` of them.
+        let q_value = match self.config.value_critics {
+            Some(n) if n < self.config.critics => {
+                q_fresh.clone().narrow(0, 0, n).min_dim(0).reshape([bsz, 1])
+            }
+            _ => q_pi.clone(),
+        };
         let q_actor = match self.config.actor_q {
             CriticReduction::Min => q_pi.clone(),
             CriticReduction::Mean => q_fresh.mean_dim(0).reshape([bsz, 1]),
@@ -875,7 +882,7 @@ impl Agent {
         let q_loss = (q.clone() - y.reshape([1, bsz, 1]).autodiff())
             .square()
             .mean();
-        let v_target = q_pi.clone().inner() - alpha_logp.clone().inner();
+        let v_target = q_value.inner() - alpha_logp.clone().inner();
         let v_loss = (v.clone() - v_target.autodiff())
             .square()
             .mean()

@@ -141,6 +141,14 @@ pub struct PasacConfig {
     /// serialised configs while `Min`.
     #[serde(skip_serializing_if = "CriticReduction::is_default")]
     pub actor_q: CriticReduction,
+    /// How many of the critics V's target takes its minimum over: the first `n` (1 to
+    /// [`critics`](Self::critics)). `None` (default): all of them. With a larger ensemble,
+    /// `Some(2)` keeps the twin's pessimism in the value the Bellman targets bootstrap from and
+    /// leaves the other critics to the actor's objective (REDQ takes a random pair each update;
+    /// the critics are exchangeable, each initialised from its own draw, so the first two serve).
+    /// Omitted from serialised configs while `None`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub value_critics: Option<usize>,
     /// A temperature of its own for the discrete weights' log-probability. `None` (default): one
     /// temperature, [`alpha`](Self::alpha), on the whole output's log-probability (the paper's).
     /// `Some(a)`: `alpha` weighs the continuous parameters' log-probability and `a` the
@@ -399,6 +407,7 @@ impl Default for PasacConfig {
             actor_average_tau: None,
             critics: 2,
             actor_q: CriticReduction::Min,
+            value_critics: None,
             alpha_discrete: None,
             target_entropy_discrete: None,
             n_step: 1,
@@ -533,6 +542,14 @@ impl PasacConfig {
             ));
         }
         self.actor_q.validate("actor_q")?;
+        if let Some(n) = self.value_critics
+            && !(1..=self.critics).contains(&n)
+        {
+            return Err(err(
+                "value_critics",
+                format!("must be in 1..={} (the critics), got {n}", self.critics),
+            ));
+        }
         if self.critics < 2 {
             return Err(err(
                 "critics",

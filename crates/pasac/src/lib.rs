@@ -106,7 +106,8 @@
 //! tensor and runs as one batched product (`critics = 2`, the twin, unless
 //! [`PasacConfig::critics`] asks for a larger ensemble, whose minimum then replaces `min(Q1,
 //! Q2)` above; [`PasacConfig::actor_q`] gives the actor their mean instead, REDQ's actor,
-//! or a lower bound between the two). The V target and all acting run without autodiff.
+//! or a lower bound between the two; [`PasacConfig::value_critics`] narrows V's target to the
+//! minimum of the first few). The V target and all acting run without autodiff.
 //! Adam is `torch.optim.Adam`'s arithmetic; on CPU backends it runs as one fused host loop per
 //! tensor ([`adam`]).
 //!

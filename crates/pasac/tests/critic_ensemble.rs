@@ -306,3 +306,52 @@ fn the_lower_bound_refuses_a_negative_or_nan_width_by_name() {
         toml::from_str("critics = 5\nactor_q = { lower-bound = { stds = 0.6 } }").unwrap();
     assert_eq!(config.actor_q, CriticReduction::LowerBound { stds: 0.6 });
 }
+
+/// `value_critics = Some(2)` on five constant critics `C`: with alpha 0 and a constant V of -1.25,
+/// V's loss is `0.5 * (-1.25 - min(3, 2))^2 = 5.28125` against all five's
+/// `0.5 * (-1.25 - (-0.5))^2 = 0.28125`, and the actor still subtracts the minimum of all five.
+#[test]
+fn value_critics_narrows_vs_target_and_leaves_the_actor() {
+    let step = |value_critics| {
+        let mut agent = small::agent(PasacConfig {
+            critics: 5,
+            value_critics,
+            learn_alpha: false,
+            alpha: 0.0,
+            ..Default::default()
+        });
+        let mut nets = constant_outputs(&agent);
+        let device = agent.device().clone();
+        constant_output(&mut nets.value, -1.25, &device);
+        agent.set_networks(nets).unwrap();
+        agent
+            .update_on_batch(&small::batch(), &small::eps())
+            .unwrap()
+            .0
+    };
+    for (value_critics, v_loss) in [(Some(2), 5.28125), (None, 0.28125), (Some(5), 0.28125)] {
+        let stats = step(value_critics);
+        assert!(
+            (stats.v_loss - v_loss).abs() <= 1e-5,
+            "{value_critics:?}: v_loss {} against the hand value {v_loss}",
+            stats.v_loss
+        );
+        assert!(
+            (stats.actor_loss - 0.5).abs() <= 1e-5,
+            "{value_critics:?}: actor_loss {}",
+            stats.actor_loss
+        );
+    }
+}
+
+#[test]
+fn value_critics_outside_the_ensemble_is_refused_by_name() {
+    for (critics, n) in [(5, 0), (5, 6), (2, 3)] {
+        let config = PasacConfig {
+            critics,
+            value_critics: Some(n),
+            ..Default::default()
+        };
+        assert_eq!(config.validate().unwrap_err().field, "value_critics", "{n}");
+    }
+}
