@@ -27,11 +27,13 @@ pub struct UpdateStats {
     pub update: u64,
     /// `0.5 * (MSE(Q1, y) + MSE(Q2, y))`, `y = r + gamma * (1 - terminal) * V_target(s')`.
     pub q_loss: f32,
-    /// `0.5 * MSE(V(s), min(Q1, Q2)(s, a~pi) - alpha * log pi(a|s))`.
+    /// `0.5 * MSE(V(s), min(Q1, Q2)(s, a~pi) - alpha * log pi(a|s))` (the minimum over the
+    /// first [`PasacConfig::value_critics`](crate::PasacConfig::value_critics) when set).
     pub v_loss: f32,
-    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))` (the critics' reduction
-    /// [`PasacConfig::actor_q`](crate::PasacConfig::actor_q) in place of their minimum), plus the temporal smoothness term
-    /// when [`PasacConfig::temporal_smoothness`](crate::PasacConfig::temporal_smoothness) is set.
+    /// `mean(alpha * log pi(a|s) - min(Q1, Q2)(s, a~pi))` (the reduction
+    /// [`PasacConfig::actor_q`](crate::PasacConfig::actor_q) in place of the minimum), plus the
+    /// temporal smoothness term when
+    /// [`PasacConfig::temporal_smoothness`](crate::PasacConfig::temporal_smoothness) is set.
     pub actor_loss: f32,
     /// The temperature loss when alpha is learned.
     pub alpha_loss: Option<f32>,

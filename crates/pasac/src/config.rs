@@ -542,18 +542,18 @@ impl PasacConfig {
             ));
         }
         self.actor_q.validate("actor_q")?;
+        if self.critics < 2 {
+            return Err(err(
+                "critics",
+                format!("must be at least 2, got {}", self.critics),
+            ));
+        }
         if let Some(n) = self.value_critics
             && !(1..=self.critics).contains(&n)
         {
             return Err(err(
                 "value_critics",
                 format!("must be in 1..={} (the critics), got {n}", self.critics),
-            ));
-        }
-        if self.critics < 2 {
-            return Err(err(
-                "critics",
-                format!("must be at least 2, got {}", self.critics),
             ));
         }
         if let Some(tau) = self.actor_average_tau {
