@@ -13,7 +13,7 @@ use burn::module::Param;
 use burn::tensor::{Tensor, TensorData};
 use common::small;
 use pasac::nets::{Mlp, Networks};
-use pasac::{Agent, CriticReduction, PasacConfig};
+use pasac::{Agent, CriticReduction, PasacConfig, UpdateStats};
 
 const C: [f32; 5] = [3.0, 2.0, 1.5, -0.5, 4.0];
 const V_NEXT: f32 = 0.5;
@@ -55,6 +55,39 @@ fn constant_output(m: &mut Mlp, value: f32, device: &burn::tensor::Device) {
         device,
     ));
     last.bias = Param::from_tensor(Tensor::from_data(TensorData::new(vec![value], [1]), device));
+}
+
+/// One update of an agent under `config` with the constant critics `C` (and V constant at
+/// `value` when given), on the shared batch and noise.
+fn constant_step(config: PasacConfig, value: Option<f32>) -> UpdateStats {
+    let mut agent = small::agent(config);
+    let mut nets = constant_outputs(&agent);
+    if let Some(v) = value {
+        let device = agent.device().clone();
+        constant_output(&mut nets.value, v, &device);
+    }
+    agent.set_networks(nets).unwrap();
+    agent
+        .update_on_batch(&small::batch(), &small::eps())
+        .unwrap()
+        .0
+}
+
+/// A config with `critics` constant critics and a fixed temperature `alpha`.
+fn fixed_alpha(critics: usize, alpha: f32) -> PasacConfig {
+    PasacConfig {
+        critics,
+        learn_alpha: false,
+        alpha,
+        ..Default::default()
+    }
+}
+
+fn assert_near(what: &str, got: f32, hand: f32) {
+    assert!(
+        (got - hand).abs() <= 1e-5,
+        "{what}: {got} against the hand value {hand}"
+    );
 }
 
 #[test]
@@ -215,32 +248,22 @@ fn state_value_is_v() {
 #[test]
 fn the_mean_reading_moves_the_actor_and_leaves_the_targets() {
     let step = |actor_q| {
-        let mut agent = small::agent(PasacConfig {
-            critics: 4,
+        let config = PasacConfig {
             actor_q,
-            learn_alpha: false,
-            alpha: 0.2,
-            ..Default::default()
-        });
-        let nets = constant_outputs(&agent);
-        agent.set_networks(nets).unwrap();
-        agent
-            .update_on_batch(&small::batch(), &small::eps())
-            .unwrap()
-            .0
+            ..fixed_alpha(4, 0.2)
+        };
+        constant_step(config, None)
     };
     let (min, mean) = (step(CriticReduction::Min), step(CriticReduction::Mean));
-    let hand_min = -0.2 * min.entropy - (-0.5);
-    let hand_mean = -0.2 * mean.entropy - 1.5;
-    assert!(
-        (min.actor_loss - hand_min).abs() <= 1e-5,
-        "min: actor_loss {} against the hand value {hand_min}",
-        min.actor_loss
+    assert_near(
+        "min: actor_loss",
+        min.actor_loss,
+        -0.2 * min.entropy - (-0.5),
     );
-    assert!(
-        (mean.actor_loss - hand_mean).abs() <= 1e-5,
-        "mean: actor_loss {} against the hand value {hand_mean}",
-        mean.actor_loss
+    assert_near(
+        "mean: actor_loss",
+        mean.actor_loss,
+        -0.2 * mean.entropy - 1.5,
     );
     assert_eq!(min.entropy, mean.entropy, "the same sample under both");
     assert_eq!(min.q_loss, mean.q_loss);
@@ -265,29 +288,14 @@ fn the_mean_reading_reads_from_toml_and_is_omitted_while_min() {
 /// it is the minimum, 2.5 - 0.5 = 2.
 #[test]
 fn the_lower_bound_reading_is_mean_minus_stds_deviations() {
-    let step = |critics, stds| {
-        let mut agent = small::agent(PasacConfig {
-            critics,
-            actor_q: CriticReduction::LowerBound { stds },
-            learn_alpha: false,
-            alpha: 0.2,
-            ..Default::default()
-        });
-        let nets = constant_outputs(&agent);
-        agent.set_networks(nets).unwrap();
-        agent
-            .update_on_batch(&small::batch(), &small::eps())
-            .unwrap()
-            .0
-    };
     for (critics, stds, bound) in [(4, 0.6, 0.735_147), (2, 1.0, 2.0), (4, 0.0, 1.5)] {
-        let stats = step(critics, stds);
-        let hand = -0.2 * stats.entropy - bound;
-        assert!(
-            (stats.actor_loss - hand).abs() <= 1e-5,
-            "{critics} critics, {stds} stds: actor_loss {} against the hand value {hand}",
-            stats.actor_loss
-        );
+        let config = PasacConfig {
+            actor_q: CriticReduction::LowerBound { stds },
+            ..fixed_alpha(critics, 0.2)
+        };
+        let stats = constant_step(config, None);
+        let what = format!("{critics} critics, {stds} stds: actor_loss");
+        assert_near(&what, stats.actor_loss, -0.2 * stats.entropy - bound);
     }
 }
 
@@ -312,34 +320,17 @@ fn the_lower_bound_refuses_a_negative_or_nan_width_by_name() {
 /// `0.5 * (-1.25 - (-0.5))^2 = 0.28125`, and the actor still subtracts the minimum of all five.
 #[test]
 fn value_critics_narrows_vs_target_and_leaves_the_actor() {
-    let step = |value_critics| {
-        let mut agent = small::agent(PasacConfig {
-            critics: 5,
-            value_critics,
-            learn_alpha: false,
-            alpha: 0.0,
-            ..Default::default()
-        });
-        let mut nets = constant_outputs(&agent);
-        let device = agent.device().clone();
-        constant_output(&mut nets.value, -1.25, &device);
-        agent.set_networks(nets).unwrap();
-        agent
-            .update_on_batch(&small::batch(), &small::eps())
-            .unwrap()
-            .0
-    };
     for (value_critics, v_loss) in [(Some(2), 5.28125), (None, 0.28125), (Some(5), 0.28125)] {
-        let stats = step(value_critics);
-        assert!(
-            (stats.v_loss - v_loss).abs() <= 1e-5,
-            "{value_critics:?}: v_loss {} against the hand value {v_loss}",
-            stats.v_loss
-        );
-        assert!(
-            (stats.actor_loss - 0.5).abs() <= 1e-5,
-            "{value_critics:?}: actor_loss {}",
-            stats.actor_loss
+        let config = PasacConfig {
+            value_critics,
+            ..fixed_alpha(5, 0.0)
+        };
+        let stats = constant_step(config, Some(-1.25));
+        assert_near(&format!("{value_critics:?}: v_loss"), stats.v_loss, v_loss);
+        assert_near(
+            &format!("{value_critics:?}: actor_loss"),
+            stats.actor_loss,
+            0.5,
         );
     }
 }
