@@ -15,6 +15,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers::{self, Controller, PasacController};
+use lanechange::eval::ensemble;
 use lanechange::eval::env::EnvConfig;
 use lanechange::eval::probe::{LaneDecisionRow, SweepRow, behind_leader, settle, sweep};
 
@@ -150,6 +151,12 @@ fn run(args: &Args) -> Result<(), String> {
     let n = ((hi - lo) / args.speed_step).round().max(0.0) as usize;
     let speeds: Vec<f64> = (0..=n).map(|i| lo + i as f64 * args.speed_step).collect();
     for c in &args.checkpoint {
+        if ensemble::is_manifest(c) {
+            return Err(format!(
+                "{}: the probe reads one checkpoint's critics; this is an ensemble: give one of its members",
+                c.display()
+            ));
+        }
         let mut pasac =
             PasacController::load(c, &env).map_err(|e| format!("{}: {e}", c.display()))?;
         println!(

@@ -28,7 +28,7 @@ use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers::{self, PasacController};
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
-use lanechange::eval::probe;
+use lanechange::eval::{ensemble, probe};
 use lanechange::eval::video;
 
 #[derive(Parser)]
@@ -111,6 +111,12 @@ fn run(args: &Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     // The critics' probe runs on a second copy of the policy, so the driving one keeps its state.
     let mut critics = match (&args.checkpoint, args.critics) {
+        (Some(path), true) if ensemble::is_manifest(path) => {
+            return Err(format!(
+                "--critics reads one checkpoint's critics; {} is an ensemble: give one of its members",
+                path.display()
+            ));
+        }
         (Some(path), true) if args.controller == ControllerKind::Pasac => {
             Some(PasacController::load(path, &cfg).map_err(|e| e.to_string())?)
         }

@@ -11,7 +11,7 @@ the same episodes (`<out>/tlacc.csv`, made first if missing):
 
 A run folder is `scripts/tuning-trial.sh`'s (its checkpoint `train/final.pasac`); a `.pasac`
 file is taken as it is, tagged `--tag` (one file) or `<run>__<file stem>` (`<run>/train/` or
-`<run>/` holding it). `--seed 888` validates on the selection set of rounds 7-8 instead;
+`<run>/` holding it); an ensemble's `.toml` manifest (round 19) is tagged `--tag` or its stem. `--seed 888` validates on the selection set of rounds 7-8 instead;
 `--density 0.05` or `0.20` at another flow (round 12: the gate is at every density). Then
 
     python3 scripts/revalidate.py --summary results/tuning/v200
@@ -97,6 +97,9 @@ def read_csv(path):
 
 
 def checkpoint_of(run, tag):
+    if run.endswith(".toml"):
+        # An ensemble's manifest (round 19): tagged by --tag or its file's stem.
+        return run, tag or os.path.basename(run)[: -len(".toml")]
     if run.endswith(".pasac"):
         if tag:
             return run, tag
@@ -296,7 +299,8 @@ def against_30(by_config):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("runs", nargs="*", help="tuning-trial run folders or .pasac checkpoints")
+    ap.add_argument("runs", nargs="*",
+                    help="tuning-trial run folders, .pasac checkpoints or ensemble .toml manifests")
     ap.add_argument("--out", default="results/tuning/v200", help="where the episode CSVs go")
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--seed", type=int, default=777, help="the validation base seed")

@@ -25,7 +25,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use lanechange::eval::controllers;
+use lanechange::eval::{controllers, ensemble};
 use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary, paired_differences};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
@@ -195,9 +195,17 @@ fn run(args: &Args) -> Result<(), String> {
             kinds.retain(|&n| n != ControllerKind::Pasac);
         }
         for c in pasac_rows.iter().flat_map(|r| &r.checkpoints) {
-            controllers::PasacController::load(c, &base)
+            controllers::load_pasac(c, &base)
                 .map_err(|e| format!("{}: {e}", c.display()))?;
-            warn_if_trained_otherwise(c, &base);
+            if ensemble::is_manifest(c) {
+                let manifest =
+                    ensemble::EnsembleManifest::read(c).map_err(|e| e.to_string())?;
+                for m in &manifest.members {
+                    warn_if_trained_otherwise(m, &base);
+                }
+            } else {
+                warn_if_trained_otherwise(c, &base);
+            }
         }
     } else {
         pasac_rows.clear();

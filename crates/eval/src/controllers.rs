@@ -529,7 +529,7 @@ impl Controller for PasacController {
 }
 
 /// Builds a controller of `kind` for `env` (the MPC ones from [`EnvConfig::mpc`]); PASAC needs
-/// a checkpoint.
+/// a checkpoint or an ensemble's manifest ([`load_pasac`]).
 pub fn build(
     kind: ControllerKind,
     env: &EnvConfig,
@@ -542,8 +542,18 @@ pub fn build(
         ControllerKind::Pasac => {
             let path = checkpoint
                 .ok_or_else(|| invalid("controller pasac", "needs a checkpoint (--checkpoint)"))?;
-            Box::new(PasacController::load(path, env)?)
+            load_pasac(path, env)?
         }
+    })
+}
+
+/// A PASAC policy from `path`: a checkpoint ([`PasacController::load`]) or, for a `.toml` file,
+/// an ensemble's manifest ([`EnsembleController::load`](crate::ensemble::EnsembleController::load)).
+pub fn load_pasac(path: &Path, env: &EnvConfig) -> Result<Box<dyn Controller>> {
+    Ok(if crate::ensemble::is_manifest(path) {
+        Box::new(crate::ensemble::EnsembleController::load(path, env)?)
+    } else {
+        Box::new(PasacController::load(path, env)?)
     })
 }
 

@@ -3,7 +3,8 @@
 //! The paper's lane-change experiment, composed from the workspace's crates:
 //! [`env::LaneChangeEnv`] (state eq. 11, hybrid action eq. 12, reward eqs. 13-16 over the
 //! embedded traffic simulator or, with the feature `sumo`, real SUMO), the [`controllers`]
-//! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer), the episode [`runner`], PASAC
+//! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer; several PASAC checkpoints as
+//! one policy, [`ensemble`]), the episode [`runner`], PASAC
 //! [`train`]ing (with training states, so that a killed run resumes bit for bit:
 //! [`train::TrainRun`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
 //! behind a slow leader), a top-down [`render`]er with GIF clips ([`video`]), and the metrics,
@@ -29,6 +30,7 @@
 //! ```
 
 pub mod controllers;
+pub mod ensemble;
 pub mod env;
 pub mod error;
 pub mod keys;

@@ -43,7 +43,8 @@ pub fn default_rows(root: &Path) -> Result<Vec<PasacRow>> {
 
 /// Rows from `--checkpoint` arguments: `NAME=GLOB` (a row of its own) or a plain path or glob
 /// (the `pasac` row). Arguments naming the same row add to it. A pattern that matches no file
-/// is an error naming it.
+/// is an error naming it. A matched `.toml` file is an ensemble's manifest
+/// ([`crate::ensemble`]), one seed of the row like a checkpoint.
 pub fn parse_rows(args: &[String]) -> Result<Vec<PasacRow>> {
     let mut rows: Vec<PasacRow> = Vec::new();
     for arg in args {

@@ -1,0 +1,143 @@
+//! A policy ensemble acts on the median of its members' commands and the majority of their lane
+//! decisions, each member fed as it was trained; it is read wherever a checkpoint is.
+
+use std::path::{Path, PathBuf};
+
+use lanechange_eval::controllers::{self, Controller, PasacController};
+use lanechange_eval::ensemble::{Combine, EnsembleController};
+use lanechange_eval::env::{EnvConfig, LaneChangeEnv, OBS_DIM, Observation};
+use lanechange_eval::runner::run_episode;
+use lanechange_eval::train::{ActionReading, TrainConfig, learner_action_space};
+use lanechange_eval::ControllerKind;
+use pasac::{Agent, Device, PasacConfig};
+
+/// A freshly initialised member (seed `seed`) saved under `dir`, with `cfg` beside it.
+fn member(dir: &Path, seed: u64, cfg: Option<&TrainConfig>) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let env = EnvConfig::default();
+    let reading = cfg.map_or(ActionReading::Accel, |c| c.action);
+    #[allow(deprecated)]
+    let agent = Agent::new(
+        PasacConfig {
+            hidden: vec![8],
+            ..Default::default()
+        },
+        OBS_DIM,
+        learner_action_space(&env, &reading).unwrap(),
+        Device::ndarray(),
+        seed,
+    )
+    .unwrap();
+    let path = dir.join("final.pasac");
+    agent.save(&path).unwrap();
+    if let Some(c) = cfg {
+        std::fs::write(dir.join("train_config.json"), serde_json::to_string(c).unwrap()).unwrap();
+    }
+    path
+}
+
+/// Observations spread over the gaps and speeds a policy meets.
+fn observations() -> Vec<Observation> {
+    let mut out = Vec::new();
+    for i in 0..40 {
+        let k = f64::from(i);
+        out.push(Observation {
+            d_p: 5.0 + 4.0 * k,
+            d_f: 150.0 - 3.0 * k,
+            d_tp: 10.0 + 7.0 * (k % 9.0),
+            d_tf: 8.0 + 11.0 * (k % 5.0),
+            v_tp: 10.0 + 0.2 * k,
+            v_tf: 15.0 - 0.15 * k,
+            v_ego: 9.0 + 0.25 * k,
+            a_ego: -2.0 + 0.1 * k,
+            v_p: 14.0 - 0.1 * k,
+            v_f: 12.0 + 0.05 * k,
+            ..Observation::default()
+        });
+    }
+    out
+}
+
+#[test]
+fn the_ensemble_commands_the_members_median_and_changes_lanes_on_their_majority() {
+    let root = std::env::temp_dir().join(format!("lanechange-ensemble-t-{}", std::process::id()));
+    let env = EnvConfig::default();
+    let paths: Vec<PathBuf> = (0..3)
+        .map(|k| member(&root.join(format!("m{k}")), 11 + k, None))
+        .collect();
+    let manifest = root.join("ensemble.toml");
+    std::fs::write(&manifest, "members = [\"m0/final.pasac\", \"m1/final.pasac\", \"m2/final.pasac\"]\n")
+        .unwrap();
+    let mut ensemble = EnsembleController::load(&manifest, &env).unwrap();
+    assert_eq!(ensemble.len(), 3);
+    let mut alone: Vec<PasacController> = paths
+        .iter()
+        .map(|p| PasacController::load(p, &env).unwrap())
+        .collect();
+    let (mut split_votes, mut spread) = (0, 0.0_f64);
+    for obs in observations() {
+        let got = ensemble.act(&obs).unwrap();
+        let acts: Vec<_> = alone.iter_mut().map(|m| m.act(&obs).unwrap()).collect();
+        let mut a: Vec<f64> = acts.iter().map(|x| x.accel).collect();
+        a.sort_by(f64::total_cmp);
+        assert_eq!(got.accel, a[1], "the middle of {a:?}");
+        let votes = acts.iter().filter(|x| x.change_lane).count();
+        assert_eq!(got.change_lane, votes >= 2, "{votes} of 3 asked to change");
+        split_votes += usize::from(votes == 1 || votes == 2);
+        spread = spread.max(a[2] - a[0]);
+    }
+    // The members disagree, so the test reads the combination and not one member.
+    assert!(split_votes > 0 && spread > 0.1, "{split_votes} split votes, spread {spread}");
+
+    // The mean: the members' commands averaged.
+    let members = paths
+        .iter()
+        .map(|p| PasacController::load(p, &env).unwrap())
+        .collect();
+    let mut mean = EnsembleController::new(members, Combine::Mean).unwrap();
+    let obs = observations()[7];
+    let expected: f64 = alone.iter_mut().map(|m| m.act(&obs).unwrap().accel).sum::<f64>() / 3.0;
+    assert!((mean.act(&obs).unwrap().accel - expected).abs() < 1e-12);
+
+    // A manifest is read wherever a checkpoint is, and drives a whole episode.
+    let mut built = controllers::build(ControllerKind::Pasac, &env, Some(&manifest)).unwrap();
+    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
+    let result = run_episode(&mut lane_env, built.as_mut(), 3, false).unwrap();
+    assert!(result.steps > 0);
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn members_that_decide_on_different_steps_are_refused_by_name() {
+    let root = std::env::temp_dir().join(format!("lanechange-ensemble-d-{}", std::process::id()));
+    let env = EnvConfig::default();
+    let every3 = TrainConfig {
+        decision_steps: 3,
+        ..TrainConfig::default()
+    };
+    let a = member(&root.join("a"), 1, Some(&every3));
+    let b = member(&root.join("b"), 2, None);
+    let members = vec![
+        PasacController::load(&a, &env).unwrap(),
+        PasacController::load(&b, &env).unwrap(),
+    ];
+    let err = EnsembleController::new(members, Combine::Median)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("ensemble members") && err.contains("member 1 decides every 1"), "{err}");
+    let err = EnsembleController::new(Vec::new(), Combine::Median)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("at least one member"), "{err}");
+    // A manifest naming a missing member names the member's file.
+    let manifest = root.join("ensemble.toml");
+    std::fs::write(&manifest, "members = [\"a/final.pasac\", \"missing.pasac\"]\n").unwrap();
+    let err = EnsembleController::load(&manifest, &env)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("missing.pasac"), "{err}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
