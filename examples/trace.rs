@@ -28,8 +28,8 @@ use clap::Parser;
 use lanechange::eval::ControllerKind;
 use lanechange::eval::controllers::{self, PasacController};
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
-use lanechange::eval::{ensemble, probe};
 use lanechange::eval::video;
+use lanechange::eval::{ensemble, probe};
 
 #[derive(Parser)]
 #[command(about = "Print one episode step by step as CSV")]

@@ -111,7 +111,11 @@ def checkpoint_of(run, tag):
     if tag:
         raise SystemExit(f"{run}: --tag names a lone .pasac file; "
                          "a run folder is tagged by its name")
-    return os.path.join(run, "train", "final.pasac"), os.path.basename(run.rstrip("/"))
+    # An ensemble's run (`members` > 1, round 20) leaves the manifest final.toml.
+    policy = os.path.join(run, "train", "final.toml")
+    if not os.path.exists(policy):
+        policy = os.path.join(run, "train", "final.pasac")
+    return policy, os.path.basename(run.rstrip("/"))
 
 
 def read_settings(folder):

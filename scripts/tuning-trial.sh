@@ -18,8 +18,11 @@ if [[ -n "${CHECKPOINT_EVERY:-}" ]]; then
 fi
 cargo run --release --quiet --example train -- --config "$cfg" \
   --seed "$seed" --steps "$steps" --out "$work/train" --state-every 0
+# An ensemble's run (`members` > 1) leaves the manifest final.toml instead of final.pasac.
+policy="$work/train/final.pasac"
+[[ -f "$work/train/final.toml" ]] && policy="$work/train/final.toml"
 cargo run --release --quiet --example compare -- --controllers pasac --densities 0.11 \
   --episodes 30 --seed 777 --collision-episodes 0 \
-  --checkpoint "pasac-val=$work/train/final.pasac" --out "$work/val" --overwrite > "$work/val.log"
+  --checkpoint "pasac-val=$policy" --out "$work/val" --overwrite > "$work/val.log"
 cp "$work/val/results.json" "results/tuning/$tag.json"
 echo "$tag: $(grep -m1 -i 'pasac-val' "$work/val.log" || true)"

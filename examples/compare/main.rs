@@ -25,7 +25,6 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use lanechange::eval::{controllers, ensemble};
 use lanechange::eval::env::{BackendKind, EnvConfig, LaneChangeEnv};
 use lanechange::eval::metrics::{SeedAggregate, Summary, paired_differences};
 use lanechange::eval::plots::{self, Fig6Options, NamedTrace, TrainingRun};
@@ -38,6 +37,7 @@ use lanechange::eval::runner::{episode_seed, run_episode, run_episodes};
 use lanechange::eval::train::{TrainConfig, read_log, train};
 use lanechange::eval::video;
 use lanechange::eval::{ControllerId, ControllerKind, Density};
+use lanechange::eval::{controllers, ensemble};
 use lanechange::traffic_sim::{SafetyChecks, StartProtocol};
 
 #[derive(Parser)]
@@ -195,11 +195,9 @@ fn run(args: &Args) -> Result<(), String> {
             kinds.retain(|&n| n != ControllerKind::Pasac);
         }
         for c in pasac_rows.iter().flat_map(|r| &r.checkpoints) {
-            controllers::load_pasac(c, &base)
-                .map_err(|e| format!("{}: {e}", c.display()))?;
+            controllers::load_pasac(c, &base).map_err(|e| format!("{}: {e}", c.display()))?;
             if ensemble::is_manifest(c) {
-                let manifest =
-                    ensemble::EnsembleManifest::read(c).map_err(|e| e.to_string())?;
+                let manifest = ensemble::EnsembleManifest::read(c).map_err(|e| e.to_string())?;
                 for m in &manifest.members {
                     warn_if_trained_otherwise(m, &base);
                 }

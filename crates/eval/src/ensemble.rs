@@ -54,6 +54,14 @@ pub fn is_manifest(path: &Path) -> bool {
 }
 
 impl EnsembleManifest {
+    /// Writes the manifest to `path` (atomically); relative members stay relative to its folder.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let text =
+            toml::to_string(self).map_err(|e| invalid("ensemble manifest", e.to_string()))?;
+        pasac::state::write_atomic(path, text.as_bytes())?;
+        Ok(())
+    }
+
     /// Reads a manifest; its members' paths are resolved against its folder.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|source| EvalError::Io {

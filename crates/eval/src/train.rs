@@ -135,6 +135,36 @@ pub struct TrainConfig {
     /// it; evaluation keeps its own densities.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub densities: Vec<f64>,
+    /// Learners trained together on the run's one stream of experience (>= 1; issue 27, round
+    /// 20): learner `k % members` acts in training episode `k`, every learner stores every
+    /// transition and takes its own updates ([`pasac::train_shared`]), learner `k` seeded
+    /// [`member_seed`]`(seed, k)`. The run's policy is then an ensemble
+    /// ([`crate::ensemble`]): `member<k>/final.pasac` under the output folder and the manifest
+    /// `final.toml` over them (the median command, the majority lane decision). `steps` counts
+    /// the one stream, so the members share its budget. Training states hold one learner, so
+    /// a run with more than one keeps none (`--state-every 0`) and cannot resume. Default 1: one
+    /// learner, `final.pasac`. Omitted from `train_config.json` while 1.
+    #[serde(skip_serializing_if = "is_one_usize")]
+    pub members: usize,
+    /// How an ensemble's manifest combines its members' commands ([`crate::ensemble::Combine`];
+    /// read only with [`Self::members`] > 1). Default: the median. Omitted from
+    /// `train_config.json` while the default.
+    #[serde(skip_serializing_if = "is_median")]
+    pub ensemble_accel: crate::ensemble::Combine,
+}
+
+fn is_median(c: &crate::ensemble::Combine) -> bool {
+    *c == crate::ensemble::Combine::Median
+}
+
+/// The seed of learner `k` of a run seeded `seed` ([`TrainConfig::members`]): `seed` itself for
+/// the first, so that a one-learner run is the run it always was.
+pub fn member_seed(seed: u64, k: usize) -> u64 {
+    seed.wrapping_add((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+fn is_one_usize(x: &usize) -> bool {
+    *x == 1
 }
 
 fn is_one_u32(x: &u32) -> bool {
@@ -214,6 +244,9 @@ impl TrainConfig {
         if self.decision_steps == 0 {
             return Err(invalid("decision_steps", "must be >= 1, got 0"));
         }
+        if self.members == 0 {
+            return Err(invalid("members", "must be >= 1, got 0"));
+        }
         self.action.validate(self.env.sim.dt)
     }
 }
@@ -238,6 +271,8 @@ impl Default for TrainConfig {
             follower_gap_potential: 0.0,
             cap_excess_cost: 0.0,
             densities: Vec::new(),
+            members: 1,
+            ensemble_accel: crate::ensemble::Combine::Median,
         }
     }
 }

@@ -1,14 +1,18 @@
 //! A policy ensemble acts on the median of its members' commands and the majority of their lane
-//! decisions, each member fed as it was trained; it is read wherever a checkpoint is.
+//! decisions, each member fed as it was trained; it is read wherever a checkpoint is, and a run
+//! with `members` > 1 trains one on a single stream of experience.
 
 use std::path::{Path, PathBuf};
 
+use lanechange_eval::ControllerKind;
 use lanechange_eval::controllers::{self, Controller, PasacController};
-use lanechange_eval::ensemble::{Combine, EnsembleController};
+use lanechange_eval::ensemble::{Combine, EnsembleController, EnsembleManifest};
 use lanechange_eval::env::{EnvConfig, LaneChangeEnv, OBS_DIM, Observation};
 use lanechange_eval::runner::run_episode;
-use lanechange_eval::train::{ActionReading, TrainConfig, learner_action_space};
-use lanechange_eval::ControllerKind;
+use lanechange_eval::train::{
+    ActionReading, StateOptions, StepControl, TrainConfig, learner_action_space, member_seed,
+    train, train_with,
+};
 use pasac::{Agent, Device, PasacConfig};
 
 /// A freshly initialised member (seed `seed`) saved under `dir`, with `cfg` beside it.
@@ -31,7 +35,11 @@ fn member(dir: &Path, seed: u64, cfg: Option<&TrainConfig>) -> PathBuf {
     let path = dir.join("final.pasac");
     agent.save(&path).unwrap();
     if let Some(c) = cfg {
-        std::fs::write(dir.join("train_config.json"), serde_json::to_string(c).unwrap()).unwrap();
+        std::fs::write(
+            dir.join("train_config.json"),
+            serde_json::to_string(c).unwrap(),
+        )
+        .unwrap();
     }
     path
 }
@@ -66,8 +74,11 @@ fn the_ensemble_commands_the_members_median_and_changes_lanes_on_their_majority(
         .map(|k| member(&root.join(format!("m{k}")), 11 + k, None))
         .collect();
     let manifest = root.join("ensemble.toml");
-    std::fs::write(&manifest, "members = [\"m0/final.pasac\", \"m1/final.pasac\", \"m2/final.pasac\"]\n")
-        .unwrap();
+    std::fs::write(
+        &manifest,
+        "members = [\"m0/final.pasac\", \"m1/final.pasac\", \"m2/final.pasac\"]\n",
+    )
+    .unwrap();
     let mut ensemble = EnsembleController::load(&manifest, &env).unwrap();
     assert_eq!(ensemble.len(), 3);
     let mut alone: Vec<PasacController> = paths
@@ -87,7 +98,10 @@ fn the_ensemble_commands_the_members_median_and_changes_lanes_on_their_majority(
         spread = spread.max(a[2] - a[0]);
     }
     // The members disagree, so the test reads the combination and not one member.
-    assert!(split_votes > 0 && spread > 0.1, "{split_votes} split votes, spread {spread}");
+    assert!(
+        split_votes > 0 && spread > 0.1,
+        "{split_votes} split votes, spread {spread}"
+    );
 
     // The mean: the members' commands averaged.
     let members = paths
@@ -96,7 +110,11 @@ fn the_ensemble_commands_the_members_median_and_changes_lanes_on_their_majority(
         .collect();
     let mut mean = EnsembleController::new(members, Combine::Mean).unwrap();
     let obs = observations()[7];
-    let expected: f64 = alone.iter_mut().map(|m| m.act(&obs).unwrap().accel).sum::<f64>() / 3.0;
+    let expected: f64 = alone
+        .iter_mut()
+        .map(|m| m.act(&obs).unwrap().accel)
+        .sum::<f64>()
+        / 3.0;
     assert!((mean.act(&obs).unwrap().accel - expected).abs() < 1e-12);
 
     // A manifest is read wherever a checkpoint is, and drives a whole episode.
@@ -125,7 +143,10 @@ fn members_that_decide_on_different_steps_are_refused_by_name() {
         .err()
         .unwrap()
         .to_string();
-    assert!(err.contains("ensemble members") && err.contains("member 1 decides every 1"), "{err}");
+    assert!(
+        err.contains("ensemble members") && err.contains("member 1 decides every 1"),
+        "{err}"
+    );
     let err = EnsembleController::new(Vec::new(), Combine::Median)
         .err()
         .unwrap()
@@ -133,11 +154,93 @@ fn members_that_decide_on_different_steps_are_refused_by_name() {
     assert!(err.contains("at least one member"), "{err}");
     // A manifest naming a missing member names the member's file.
     let manifest = root.join("ensemble.toml");
-    std::fs::write(&manifest, "members = [\"a/final.pasac\", \"missing.pasac\"]\n").unwrap();
+    std::fs::write(
+        &manifest,
+        "members = [\"a/final.pasac\", \"missing.pasac\"]\n",
+    )
+    .unwrap();
     let err = EnsembleController::load(&manifest, &env)
         .err()
         .unwrap()
         .to_string();
     assert!(err.contains("missing.pasac"), "{err}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
+    let root = std::env::temp_dir().join(format!("lanechange-ensemble-r-{}", std::process::id()));
+    let mut cfg = TrainConfig {
+        steps: 300,
+        seed: 3,
+        checkpoint_every: 200,
+        members: 2,
+        ..TrainConfig::default()
+    };
+    cfg.pasac.hidden = vec![8];
+    cfg.pasac.batch_size = 16;
+    cfg.pasac.learning_starts = 100;
+    cfg.env.scenario.time_limit = 10.0;
+    let out = root.join("run");
+    let outcome = train(&cfg, &out, |_| {}, |_| {}).unwrap();
+    assert_eq!(outcome.checkpoint, out.join("final.toml"));
+    assert!(!out.join("final.pasac").exists());
+    for k in 0..2 {
+        let dir = out.join(format!("member{k}"));
+        for file in ["final.pasac", "checkpoint_200.pasac", "train_config.json"] {
+            assert!(dir.join(file).is_file(), "member{k}/{file}");
+        }
+        // Member k was seeded member_seed(3, k): the first with the run's own seed.
+        #[allow(deprecated)]
+        let agent = Agent::load(dir.join("final.pasac"), Device::ndarray()).unwrap();
+        assert_eq!(agent.seed(), member_seed(3, k));
+        assert_eq!(agent.env_steps(), 300);
+    }
+    assert_ne!(member_seed(3, 1), 3);
+    let manifest = EnsembleManifest::read(&outcome.checkpoint).unwrap();
+    assert_eq!(
+        manifest.members,
+        vec![
+            out.join("member0/final.pasac"),
+            out.join("member1/final.pasac")
+        ]
+    );
+    assert_eq!(manifest.accel, Combine::Median);
+    assert!(out.join("checkpoint_200.toml").is_file());
+    let env = EnvConfig::default();
+    let mut policy = controllers::load_pasac(&outcome.checkpoint, &env).unwrap();
+    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
+    assert!(
+        run_episode(&mut lane_env, policy.as_mut(), 5, false)
+            .unwrap()
+            .steps
+            > 0
+    );
+
+    // Training states hold one learner: an ensemble run that asks for them is refused by name.
+    let opts = StateOptions {
+        every: Some(100),
+        resume: false,
+    };
+    let err = train_with(
+        &cfg,
+        &root.join("states"),
+        opts,
+        |_| StepControl::Continue,
+        |_| {},
+    )
+    .err()
+    .unwrap()
+    .to_string();
+    assert!(
+        err.contains("members") && err.contains("2 learners"),
+        "{err}"
+    );
+    let zero = TrainConfig {
+        members: 0,
+        ..cfg.clone()
+    };
+    let err = zero.validate().unwrap_err().to_string();
+    assert!(err.contains("members"), "{err}");
     std::fs::remove_dir_all(&root).unwrap();
 }

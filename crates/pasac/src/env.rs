@@ -81,6 +81,9 @@ pub struct TrainSummary {
 /// Why [`train`] or [`evaluate`] stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError<E: std::error::Error + 'static> {
+    /// [`train_shared`] was given no agent.
+    #[error("training needs at least one agent")]
+    NoAgents,
     /// The environment's observation width is not the agent's.
     #[error("the environment's observations are {env} wide, the agent's {agent}")]
     ObsDim {
@@ -125,53 +128,89 @@ pub fn train<E: Environment, B>(
     agent: &mut Agent,
     env: &mut E,
     steps: u64,
-    mut episode_seed: impl FnMut(u64) -> Option<u64>,
+    episode_seed: impl FnMut(u64) -> Option<u64>,
     mut callback: impl FnMut(&mut Agent, TrainEvent<'_>) -> ControlFlow<B>,
 ) -> Result<TrainOutcome<B>, TrainError<E::Error>> {
+    train_shared(
+        std::slice::from_mut(agent),
+        env,
+        steps,
+        episode_seed,
+        |agents, event| callback(&mut agents[0], event),
+    )
+}
+
+/// [`train`] for several agents on one stream of experience: agent `k % agents.len()` acts in
+/// episode `k` (as Bootstrapped DQN's heads take turns by episode), every agent stores every
+/// transition and takes its own updates after every step, in order. So `steps` environment
+/// steps train them all, each with its own initialisation, minibatches and exploration on its
+/// own episodes. One agent is [`train`]. The callback sees all of them; an
+/// [`Update`](TrainEvent::Update) event is reported for each agent's update, and
+/// [`EpisodeEnd`](TrainEvent::EpisodeEnd)'s `env_steps` is the first agent's.
+///
+/// # Errors
+/// [`TrainError::NoAgents`] for an empty slice, [`TrainError::ObsDim`] when an agent's width
+/// is not the environment's; then the agents' and the environment's errors as they happen.
+pub fn train_shared<E: Environment, B>(
+    agents: &mut [Agent],
+    env: &mut E,
+    steps: u64,
+    mut episode_seed: impl FnMut(u64) -> Option<u64>,
+    mut callback: impl FnMut(&mut [Agent], TrainEvent<'_>) -> ControlFlow<B>,
+) -> Result<TrainOutcome<B>, TrainError<E::Error>> {
     let n = env.obs_dim();
-    if n != agent.obs_dim() {
+    let Some(first) = agents.first() else {
+        return Err(TrainError::NoAgents);
+    };
+    if let Some(a) = agents.iter().find(|a| a.obs_dim() != n) {
         return Err(TrainError::ObsDim {
             env: n,
-            agent: agent.obs_dim(),
+            agent: a.obs_dim(),
         });
     }
     let (mut obs, mut next) = (vec![0.0; n], vec![0.0; n]);
-    let mut action = HybridAction::zeros(agent.action_space());
+    let mut action = HybridAction::zeros(first.action_space());
     let mut summary = TrainSummary::default();
     let (mut ep_return, mut ep_len) = (0.0f32, 0u64);
     let env_err = |step: u64| move |source| TrainError::Env { step, source };
     let agent_err = |step: u64| move |source| TrainError::Agent { step, source };
     env.reset(episode_seed(0), &mut obs).map_err(env_err(0))?;
     while summary.env_steps < steps {
-        agent
+        let actor = (summary.episodes % agents.len() as u64) as usize;
+        agents[actor]
             .act_into(&obs, &mut action)
             .map_err(agent_err(summary.env_steps))?;
         let out = env
             .step(&action, &mut next)
             .map_err(env_err(summary.env_steps))?;
-        agent
-            .observe(Transition {
-                obs: &obs,
-                action: &action,
-                reward: out.reward,
-                next_obs: &next,
-                terminated: out.terminated,
-                truncated: out.truncated,
-            })
-            .map_err(agent_err(summary.env_steps))?;
+        for agent in agents.iter_mut() {
+            agent
+                .observe(Transition {
+                    obs: &obs,
+                    action: &action,
+                    reward: out.reward,
+                    next_obs: &next,
+                    terminated: out.terminated,
+                    truncated: out.truncated,
+                })
+                .map_err(agent_err(summary.env_steps))?;
+        }
         summary.env_steps += 1;
         ep_return += out.reward;
         ep_len += 1;
         let mut stop = None;
-        for _ in 0..agent.config().gradient_steps {
-            match agent.update().map_err(agent_err(summary.env_steps))? {
-                Some(stats) => {
-                    summary.updates += 1;
-                    if let ControlFlow::Break(b) = callback(agent, TrainEvent::Update(&stats)) {
-                        stop = stop.or(Some(b));
+        for k in 0..agents.len() {
+            for _ in 0..agents[k].config().gradient_steps {
+                match agents[k].update().map_err(agent_err(summary.env_steps))? {
+                    Some(stats) => {
+                        summary.updates += 1;
+                        if let ControlFlow::Break(b) = callback(agents, TrainEvent::Update(&stats))
+                        {
+                            stop = stop.or(Some(b));
+                        }
                     }
+                    None => break,
                 }
-                None => break,
             }
         }
         if out.terminated || out.truncated {
@@ -180,10 +219,10 @@ pub fn train<E: Environment, B>(
                 episode: summary.episodes,
                 episode_return: ep_return,
                 length: ep_len,
-                env_steps: agent.env_steps(),
+                env_steps: agents[0].env_steps(),
                 last: out,
             };
-            if let ControlFlow::Break(b) = callback(agent, event) {
+            if let ControlFlow::Break(b) = callback(agents, event) {
                 stop = stop.or(Some(b));
             }
             ep_return = 0.0;
@@ -194,7 +233,7 @@ pub fn train<E: Environment, B>(
             std::mem::swap(&mut obs, &mut next);
         }
         let step = summary.env_steps;
-        if let ControlFlow::Break(b) = callback(agent, TrainEvent::StepEnd { step }) {
+        if let ControlFlow::Break(b) = callback(agents, TrainEvent::StepEnd { step }) {
             stop = stop.or(Some(b));
         }
         if stop.is_some() {

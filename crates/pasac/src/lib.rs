@@ -158,6 +158,7 @@ pub use burn::tensor::Device;
 pub use config::{CriticInput, CriticReduction, LrSchedule, ParamHeads, PasacConfig};
 pub use env::{
     Environment, StepOutcome, TrainError, TrainEvent, TrainOutcome, TrainSummary, evaluate, train,
+    train_shared,
 };
 pub use error::{AgentError, CheckpointError, ConfigError, DataError, SpaceError};
 pub use replay::{ReplayBuffer, Transition};

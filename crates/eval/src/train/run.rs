@@ -9,7 +9,8 @@ use pasac::state::StateDir;
 use pasac::{Agent, Device, TrainEvent};
 
 use super::resume::{RunState, check_resumable, ensure_writable, preflight};
-use super::{PasacEnv, TrainConfig, learner_action_space, training_episode_seed};
+use super::{PasacEnv, TrainConfig, learner_action_space, member_seed, training_episode_seed};
+use crate::ensemble::EnsembleManifest;
 use crate::env::{LaneChangeEnv, OBS_DIM};
 use crate::error::{EvalError, Result, invalid};
 use crate::record::TrainLogRow;
@@ -26,7 +27,8 @@ pub struct Progress {
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOutcome {
-    /// The final checkpoint (not written when the run was [suspended](Self::suspended)).
+    /// The final checkpoint, or for an ensemble ([`TrainConfig::members`]) its manifest
+    /// `final.toml` (not written when the run was [suspended](Self::suspended)).
     pub checkpoint: PathBuf,
     /// The CSV log.
     pub log: PathBuf,
@@ -162,6 +164,39 @@ impl Log {
     }
 }
 
+/// Saves the run's policy under the name `name`: `<name>.pasac` for one learner; for an
+/// ensemble ([`TrainConfig::members`]) `member<k>/<name>.pasac` with the run's
+/// `train_config.json` beside each (so each member loads as trained) and the manifest
+/// `<name>.toml` over them. Returns the path to load.
+fn save_policy(agents: &[Agent], cfg: &TrainConfig, out: &Path, name: &str) -> Result<PathBuf> {
+    if let [agent] = agents {
+        let path = out.join(format!("{name}.pasac"));
+        agent.save(&path)?;
+        return Ok(path);
+    }
+    let json = serde_json::to_string_pretty(cfg).map_err(|e| invalid("config", e.to_string()))?;
+    let mut members = Vec::with_capacity(agents.len());
+    for (k, agent) in agents.iter().enumerate() {
+        let dir = PathBuf::from(format!("member{k}"));
+        let abs = out.join(&dir);
+        std::fs::create_dir_all(&abs).map_err(io(&abs))?;
+        let config = abs.join("train_config.json");
+        if !config.exists() {
+            pasac::state::write_atomic(&config, json.as_bytes())?;
+        }
+        let file = dir.join(format!("{name}.pasac"));
+        agent.save(out.join(&file))?;
+        members.push(file);
+    }
+    let path = out.join(format!("{name}.toml"));
+    EnsembleManifest {
+        members,
+        accel: cfg.ensemble_accel,
+    }
+    .write(&path)?;
+    Ok(path)
+}
+
 /// Trains a fresh agent for `cfg.steps` steps, writing `train_log.csv`, `train_config.json`,
 /// periodic `checkpoint_<step>.pasac` and `final.pasac` into `out`, and a training state every
 /// 10,000 steps ([`StateOptions::default`]). `on_step` is called after every environment step
@@ -205,9 +240,10 @@ pub fn train_until(
     )
 }
 
-/// What a run starts from: a fresh agent at step 0, or a training state.
+/// What a run starts from: fresh agents at step 0 (one a member, [`TrainConfig::members`]), or a
+/// training state (one agent).
 struct Start {
-    agent: Agent,
+    agents: Vec<Agent>,
     /// The interval of training states.
     every: u64,
     step: u64,
@@ -227,16 +263,27 @@ fn start(cfg: &TrainConfig, opts: StateOptions, states: &StateDir) -> Result<Sta
         None
     };
     let Some(loaded) = loaded else {
-        let agent = Agent::new(
-            cfg.pasac.clone(),
-            OBS_DIM,
-            learner_action_space(&cfg.env, &cfg.action)?,
-            device,
-            cfg.seed,
-        )?;
+        let space = learner_action_space(&cfg.env, &cfg.action)?;
+        let agents = (0..cfg.members)
+            .map(|k| {
+                Agent::new(
+                    cfg.pasac.clone(),
+                    OBS_DIM,
+                    space.clone(),
+                    device.clone(),
+                    member_seed(cfg.seed, k),
+                )
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        // A training state holds one learner: an ensemble's run keeps none.
+        let every = if cfg.members > 1 {
+            0
+        } else {
+            opts.every.unwrap_or(DEFAULT_STATE_EVERY)
+        };
         return Ok(Start {
-            agent,
-            every: opts.every.unwrap_or(DEFAULT_STATE_EVERY),
+            agents,
+            every,
             step: 0,
             episodes: 0,
             log: Vec::new(),
@@ -263,7 +310,7 @@ fn start(cfg: &TrainConfig, opts: StateOptions, states: &StateDir) -> Result<Sta
         ));
     }
     Ok(Start {
-        agent: loaded.state.agent,
+        agents: vec![loaded.state.agent],
         every: opts.every.unwrap_or(run.state_every),
         step,
         episodes: run.episodes,
@@ -310,10 +357,20 @@ impl TrainRun {
     /// [`EvalError::NoSpace`] for a disk too full for the first state.
     pub fn prepare(cfg: &TrainConfig, out: &Path, opts: StateOptions) -> Result<Self> {
         cfg.validate()?;
+        if cfg.members > 1 && (opts.resume || opts.every.is_some_and(|e| e > 0)) {
+            return Err(invalid(
+                "members",
+                format!(
+                    "{} learners: a training state holds one, so this run can neither keep \
+                     states nor resume (state_every 0, no resume)",
+                    cfg.members
+                ),
+            ));
+        }
         ensure_writable(out)?;
         let states = StateDir::new(out);
         let start = start(cfg, opts, &states)?;
-        preflight(out, cfg, opts, &start.agent)?;
+        preflight(out, cfg, opts, &start.agents[0])?;
         let cfg_path = out.join("train_config.json");
         let json =
             serde_json::to_string_pretty(cfg).map_err(|e| invalid("config", e.to_string()))?;
@@ -354,7 +411,7 @@ impl TrainRun {
         } = self;
         let (cfg, out) = (&cfg, out.as_path());
         let Start {
-            mut agent,
+            mut agents,
             every,
             step: step0,
             episodes: episodes0,
@@ -384,12 +441,13 @@ impl TrainRun {
         let mut suspend = false;
         let mut suspended = None;
         let mut stopped = false;
-        let result = pasac::train(
-            &mut agent,
+        let ensemble = agents.len() > 1;
+        let result = pasac::train_shared(
+            &mut agents,
             &mut env,
             cfg.steps - step0,
             |k| Some(training_episode_seed(cfg.seed, episodes0 + k)),
-            |agent, event| -> ControlFlow<Option<EvalError>> {
+            |agents, event| -> ControlFlow<Option<EvalError>> {
                 match event {
                     TrainEvent::Update(u) => means.add(u, accel_half_range),
                     TrainEvent::EpisodeEnd { env_steps, .. } => {
@@ -430,13 +488,19 @@ impl TrainRun {
                         if cfg.checkpoint_every > 0
                             && step % cfg.checkpoint_every == 0
                             && step < cfg.steps
-                            && let Err(e) = agent.save(out.join(format!("checkpoint_{step}.pasac")))
+                            && let Err(e) =
+                                save_policy(agents, cfg, out, &format!("checkpoint_{step}"))
                         {
-                            return ControlFlow::Break(Some(e.into()));
+                            return ControlFlow::Break(Some(e));
                         }
                         match on_step(step) {
                             StepControl::Continue => {}
                             StepControl::Stop => {
+                                stopped = true;
+                                return ControlFlow::Break(None);
+                            }
+                            // Without a state to write, an ensemble's run ends as stopped.
+                            StepControl::Suspend if ensemble => {
                                 stopped = true;
                                 return ControlFlow::Break(None);
                             }
@@ -451,7 +515,7 @@ impl TrainRun {
                                 episodes,
                                 log: String::from_utf8_lossy(log.text()).into_owned(),
                             };
-                            match states.write(step, agent, &run.to_bytes()) {
+                            match states.write(step, &agents[0], &run.to_bytes()) {
                                 Ok(path) => {
                                     state_due = next_due(step);
                                     if suspend {
@@ -474,10 +538,11 @@ impl TrainRun {
         if let Some(Some(e)) = outcome.stopped {
             return Err(e);
         }
-        let checkpoint = out.join("final.pasac");
-        if suspended.is_none() {
-            agent.save(&checkpoint)?;
-        }
+        let checkpoint = if suspended.is_none() {
+            save_policy(&agents, cfg, out, "final")?
+        } else {
+            out.join("final.pasac")
+        };
         Ok(TrainOutcome {
             checkpoint,
             log: log_path,
