@@ -9,11 +9,14 @@
 //! `TUNED_CHECKPOINTS=GLOB` runs the same tests on a candidate row instead (relative to the
 //! repository root), as a round's rule asks before the row may become the default:
 //! `TUNED_CHECKPOINTS='checkpoints/tuned-r8/seed*/final.pasac' cargo test --release --test
-//! tuned_checkpoints`. Each test checks every checkpoint and names each one that fails.
+//! tuned_checkpoints`. Each test checks every checkpoint and names each one that fails. A
+//! matched `.toml` file is an ensemble's manifest (round 20): it drives as one policy, and the
+//! critics' test reads each of its members.
 
 use std::path::{Path, PathBuf};
 
-use lanechange::eval::controllers::{Controller, PasacController};
+use lanechange::eval::controllers::{PasacController, load_pasac};
+use lanechange::eval::ensemble::{EnsembleManifest, is_manifest};
 use lanechange::eval::env::{EnvConfig, LaneChangeEnv};
 use lanechange::eval::probe::{behind_leader, settle};
 use lanechange::eval::rows::{default_rows, glob};
@@ -44,9 +47,9 @@ fn every_tuned_checkpoint_settles_within_0_1_m_s_of_the_set_speed_within_10_s_fr
     let v_safe = env.reward.weights.v_safe;
     let mut failures = Vec::new();
     for ckpt in tuned_checkpoints() {
-        let mut pasac = PasacController::load(&ckpt, &env).unwrap();
+        let mut pasac = load_pasac(&ckpt, &env).unwrap();
         for from in [12.89, 14.89] {
-            let s = settle(&mut pasac, &env, from, v_safe, 0.1).unwrap();
+            let s = settle(pasac.as_mut(), &env, from, v_safe, 0.1).unwrap();
             let t = s.settle_time.unwrap_or(f64::INFINITY);
             if t.is_nan() || t > 10.0 {
                 failures.push(format!(
@@ -75,7 +78,7 @@ fn every_tuned_checkpoint_changes_lanes_and_passes_a_slow_leader_with_the_adjace
     cfg.scenario.leader.desired_speed = LeaderDesiredSpeed::Start;
     let mut failures = Vec::new();
     for ckpt in tuned_checkpoints() {
-        let mut pasac = PasacController::load(&ckpt, &cfg).unwrap();
+        let mut pasac = load_pasac(&ckpt, &cfg).unwrap();
         let mut env = LaneChangeEnv::new(cfg, 5).unwrap();
         assert!((env.observation().d_p - 30.0).abs() < 1e-9);
         pasac.reset();
@@ -112,7 +115,14 @@ fn every_tuned_checkpoints_critics_value_a_change_above_keeping_10_m_behind_a_sl
     // term; a change costs 4.45 once.
     let env = EnvConfig::default();
     let mut failures = Vec::new();
-    for ckpt in tuned_checkpoints() {
+    let members = tuned_checkpoints().into_iter().flat_map(|c| {
+        if is_manifest(&c) {
+            EnsembleManifest::read(&c).unwrap().members
+        } else {
+            vec![c]
+        }
+    });
+    for ckpt in members {
         let mut pasac = PasacController::load(&ckpt, &env).unwrap();
         let rows = behind_leader(&mut pasac, &env, 12.89, &[10.0]).unwrap();
         let r = &rows[0];

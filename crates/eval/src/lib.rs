@@ -6,7 +6,8 @@
 //! compared (PASAC, TLACC-MPC, ACC only, a rule-based lane changer; several PASAC checkpoints as
 //! one policy, [`ensemble`]), the episode [`runner`], PASAC
 //! [`train`]ing (with training states, so that a killed run resumes bit for bit:
-//! [`train::TrainRun`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
+//! [`train::TrainRun`]; or several learners on one stream, saved as an ensemble:
+//! [`train::TrainConfig::members`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
 //! behind a slow leader), a top-down [`render`]er with GIF clips ([`video`]), and the metrics,
 //! tables and figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
 //! [`ControllerKind`] under a name, so that several PASAC rows, [`rows`], sit side by side) and

@@ -43,7 +43,8 @@
 //! ## Example
 //!
 //! Learn the two-step reach task of [`toy`] for a few hundred steps with a tiny network, then
-//! act; the [`train`] loop drives an [`Environment`], and the lower-level `act` / `observe` /
+//! act; the [`train`] loop drives an [`Environment`] ([`train_shared`]: several agents on one
+//! stream of experience, taking turns by episode), and the lower-level `act` / `observe` /
 //! `update` steps work for any loop:
 //!
 //! ```
