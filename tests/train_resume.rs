@@ -221,7 +221,15 @@ fn a_flipped_byte_in_the_newest_state_falls_back_to_the_one_before() {
     let mid = bytes.len() / 2;
     bytes[mid] ^= 0x40;
     std::fs::write(&newest.1, bytes).expect("rewritten");
+    // Regression: a kill during a state's write left its temporary file, which the resumed run
+    // kept (this test failed in CI when the kill landed there). Planted here so it always does.
+    let stale = dir.join(".train_state_000000009000.pstate.4242.tmp");
+    std::fs::write(&stale, b"half a state").expect("planted");
     let outcome = resume(&dir);
+    assert!(
+        !stale.exists(),
+        "the resumed run removes a killed writer's temporary file"
+    );
     assert_eq!(outcome.resumed_at, Some(older.0));
     assert_eq!(outcome.skipped_states.len(), 1);
     assert!(outcome.skipped_states[0].contains("checksum"));

@@ -217,6 +217,17 @@ fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
             > 0
     );
 
+    // Regression: a second run into the same folder left the first run's config beside its
+    // members, so they loaded under readings they were not trained with.
+    let again = TrainConfig {
+        seed: 4,
+        ..cfg.clone()
+    };
+    train(&again, &out, |_| {}, |_| {}).unwrap();
+    let text = std::fs::read_to_string(out.join("member1/train_config.json")).unwrap();
+    let beside: TrainConfig = serde_json::from_str(&text).unwrap();
+    assert_eq!(beside, again);
+
     // Training states hold one learner: an ensemble run that asks for them is refused by name.
     let opts = StateOptions {
         every: Some(100),

@@ -302,13 +302,42 @@ impl StateDir {
         Ok(found)
     }
 
-    /// Removes every state in the folder (a run that starts over).
+    /// Removes every state in the folder (a run that starts over), and every temporary file a
+    /// killed writer left ([`Self::remove_temporaries`]).
     ///
     /// # Errors
     /// [`CheckpointError::Io`] when a state cannot be removed.
     pub fn clear(&self) -> Result<(), CheckpointError> {
         for (_, path) in self.list()? {
             std::fs::remove_file(&path).map_err(io_err(&path))?;
+        }
+        self.remove_temporaries()
+    }
+
+    /// Removes the temporary files of states whose writer was killed before its rename
+    /// (`.train_state_<step>.pstate.<pid>.tmp`, [`write_atomic`]): they are never read, and a
+    /// resumed run would otherwise keep them for ever. Call it only while no other process
+    /// writes states into the folder. A missing folder has none.
+    ///
+    /// # Errors
+    /// [`CheckpointError::Io`] when the folder cannot be listed or a file removed.
+    pub fn remove_temporaries(&self) -> Result<(), CheckpointError> {
+        let entries = match std::fs::read_dir(&self.dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => return Err(io_err(&self.dir)(e)),
+        };
+        for entry in entries {
+            let entry = entry.map_err(io_err(&self.dir))?;
+            let name = entry.file_name();
+            let stale = name.to_str().is_some_and(|n| {
+                n.strip_prefix('.')
+                    .is_some_and(|n| n.starts_with(FILE_PREFIX) && n.ends_with(".tmp"))
+            });
+            if stale {
+                let path = entry.path();
+                std::fs::remove_file(&path).map_err(io_err(&path))?;
+            }
         }
         Ok(())
     }

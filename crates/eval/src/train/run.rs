@@ -180,10 +180,8 @@ fn save_policy(agents: &[Agent], cfg: &TrainConfig, out: &Path, name: &str) -> R
         let dir = PathBuf::from(format!("member{k}"));
         let abs = out.join(&dir);
         std::fs::create_dir_all(&abs).map_err(io(&abs))?;
-        let config = abs.join("train_config.json");
-        if !config.exists() {
-            pasac::state::write_atomic(&config, json.as_bytes())?;
-        }
+        // Written with every save, so that a folder reused by another run holds this run's.
+        pasac::state::write_atomic(&abs.join("train_config.json"), json.as_bytes())?;
         let file = dir.join(format!("{name}.pasac"));
         agent.save(out.join(&file))?;
         members.push(file);
@@ -240,8 +238,8 @@ pub fn train_until(
     )
 }
 
-/// What a run starts from: fresh agents at step 0 (one a member, [`TrainConfig::members`]), or a
-/// training state (one agent).
+/// What a run starts from: fresh agents at step 0 (one for each of [`TrainConfig::members`]), or
+/// a training state (one agent).
 struct Start {
     agents: Vec<Agent>,
     /// The interval of training states.
@@ -257,6 +255,8 @@ fn start(cfg: &TrainConfig, opts: StateOptions, states: &StateDir) -> Result<Sta
     #[allow(deprecated)]
     let device = Device::ndarray();
     let loaded = if opts.resume {
+        // A run killed while writing a state left its temporary file behind.
+        states.remove_temporaries()?;
         states.load_latest(device.clone())?
     } else {
         states.clear()?;
