@@ -151,6 +151,15 @@ pub struct TrainConfig {
     /// `train_config.json` while the default.
     #[serde(skip_serializing_if = "is_median")]
     pub ensemble_accel: crate::ensemble::Combine,
+    /// The run's last policies acting as one (>= 1; issue 27, round 21, a snapshot ensemble):
+    /// with `k > 1` the run also writes the manifest `final.toml` ([`crate::ensemble`], combined
+    /// by [`Self::ensemble_accel`]) over `final.pasac` and the `k - 1` checkpoints before it
+    /// (every [`Self::checkpoint_every`] steps, so that must be > 0 and `(k - 1)
+    /// checkpoint_every < steps`). One learner, one stream: the budget is the run's. A run
+    /// stopped early lists the checkpoints it wrote before it stopped. Needs [`Self::members`] 1.
+    /// Default 1: `final.pasac` alone. Omitted from `train_config.json` while 1.
+    #[serde(skip_serializing_if = "is_one_usize")]
+    pub snapshots: usize,
 }
 
 fn is_median(c: &crate::ensemble::Combine) -> bool {
@@ -247,6 +256,35 @@ impl TrainConfig {
         if self.members == 0 {
             return Err(invalid("members", "must be >= 1, got 0"));
         }
+        if self.snapshots == 0 {
+            return Err(invalid("snapshots", "must be >= 1, got 0"));
+        }
+        if self.snapshots > 1 {
+            if self.members > 1 {
+                return Err(invalid(
+                    "snapshots",
+                    format!(
+                        "{} snapshots of {} learners: a snapshot ensemble needs members = 1",
+                        self.snapshots, self.members
+                    ),
+                ));
+            }
+            let before = (self.snapshots as u64 - 1).saturating_mul(self.checkpoint_every);
+            if self.checkpoint_every == 0 || before >= self.steps {
+                return Err(invalid(
+                    "snapshots",
+                    format!(
+                        "{} snapshots need {} checkpoints before the final one: checkpoint_every \
+                         must be > 0 and (snapshots - 1) * checkpoint_every < steps, got \
+                         checkpoint_every {} and steps {}",
+                        self.snapshots,
+                        self.snapshots - 1,
+                        self.checkpoint_every,
+                        self.steps
+                    ),
+                ));
+            }
+        }
         self.action.validate(self.env.sim.dt)
     }
 }
@@ -273,6 +311,7 @@ impl Default for TrainConfig {
             densities: Vec::new(),
             members: 1,
             ensemble_accel: crate::ensemble::Combine::Median,
+            snapshots: 1,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! A policy ensemble acts on the median of its members' commands and the majority of their lane
 //! decisions, each member fed as it was trained; it is read wherever a checkpoint is, and a run
-//! with `members` > 1 trains one on a single stream of experience.
+//! with `members` > 1 trains one on a single stream of experience; one with `snapshots` > 1
+//! lists its last checkpoints as one.
 
 use std::path::{Path, PathBuf};
 
@@ -11,7 +12,7 @@ use lanechange_eval::env::{EnvConfig, LaneChangeEnv, OBS_DIM, Observation};
 use lanechange_eval::runner::run_episode;
 use lanechange_eval::train::{
     ActionReading, StateOptions, StepControl, TrainConfig, learner_action_space, member_seed,
-    train, train_with,
+    train, train_until, train_with,
 };
 use pasac::{Agent, Device, PasacConfig};
 
@@ -253,5 +254,124 @@ fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
     };
     let err = zero.validate().unwrap_err().to_string();
     assert!(err.contains("members"), "{err}");
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
+fn a_snapshot_run_lists_its_last_checkpoints_and_trains_as_one_learner() {
+    let root = std::env::temp_dir().join(format!("lanechange-ensemble-s-{}", std::process::id()));
+    let mut cfg = TrainConfig {
+        steps: 400,
+        seed: 5,
+        checkpoint_every: 100,
+        snapshots: 3,
+        ensemble_accel: Combine::Mean,
+        ..TrainConfig::default()
+    };
+    cfg.pasac.hidden = vec![8];
+    cfg.pasac.batch_size = 16;
+    cfg.pasac.learning_starts = 100;
+    cfg.env.scenario.time_limit = 10.0;
+    let out = root.join("run");
+    let outcome = train(&cfg, &out, |_| {}, |_| {}).unwrap();
+    assert_eq!(outcome.checkpoint, out.join("final.toml"));
+    let manifest = EnsembleManifest::read(&outcome.checkpoint).unwrap();
+    let names = [
+        "checkpoint_200.pasac",
+        "checkpoint_300.pasac",
+        "final.pasac",
+    ];
+    assert_eq!(
+        manifest.members,
+        names.iter().map(|n| out.join(n)).collect::<Vec<_>>()
+    );
+    assert_eq!(manifest.accel, Combine::Mean);
+    let env = EnvConfig::default();
+    let mut policy = controllers::load_pasac(&outcome.checkpoint, &env).unwrap();
+    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
+    assert!(
+        run_episode(&mut lane_env, policy.as_mut(), 5, false)
+            .unwrap()
+            .steps
+            > 0
+    );
+
+    // The field changes what is written, not what is learned: one snapshot, the same bytes.
+    let single = TrainConfig {
+        snapshots: 1,
+        ..cfg.clone()
+    };
+    let alone = train(&single, &root.join("alone"), |_| {}, |_| {}).unwrap();
+    assert_eq!(alone.checkpoint, root.join("alone/final.pasac"));
+    assert!(!root.join("alone/final.toml").exists());
+    for name in names {
+        assert_eq!(
+            std::fs::read(out.join(name)).unwrap(),
+            std::fs::read(root.join("alone").join(name)).unwrap(),
+            "{name}"
+        );
+    }
+
+    // A run stopped at step 250 wrote the checkpoints at 100 and 200: the manifest lists those.
+    let stopped = train_until(
+        &cfg,
+        &root.join("stopped"),
+        |step| {
+            if step == 250 {
+                std::ops::ControlFlow::Break(())
+            } else {
+                std::ops::ControlFlow::Continue(())
+            }
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(stopped.stopped_at, Some(250));
+    let manifest = EnsembleManifest::read(&stopped.checkpoint).unwrap();
+    let stop = root.join("stopped");
+    assert_eq!(
+        manifest.members,
+        vec![
+            stop.join("checkpoint_100.pasac"),
+            stop.join("checkpoint_200.pasac"),
+            stop.join("final.pasac")
+        ]
+    );
+
+    // Refused by name: no snapshots, no checkpoints to list, too few steps for them, and a
+    // snapshot ensemble of several learners.
+    for (bad, words) in [
+        (
+            TrainConfig {
+                snapshots: 0,
+                ..cfg.clone()
+            },
+            "must be >= 1",
+        ),
+        (
+            TrainConfig {
+                checkpoint_every: 0,
+                ..cfg.clone()
+            },
+            "checkpoint_every must be > 0",
+        ),
+        (
+            TrainConfig {
+                checkpoint_every: 200,
+                ..cfg.clone()
+            },
+            "got checkpoint_every 200 and steps 400",
+        ),
+        (
+            TrainConfig {
+                members: 2,
+                ..cfg.clone()
+            },
+            "needs members = 1",
+        ),
+    ] {
+        let err = bad.validate().unwrap_err().to_string();
+        assert!(err.contains("snapshots") && err.contains(words), "{err}");
+    }
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -195,6 +195,44 @@ fn save_policy(agents: &[Agent], cfg: &TrainConfig, out: &Path, name: &str) -> R
     Ok(path)
 }
 
+/// Writes the snapshot ensemble's manifest `final.toml` ([`TrainConfig::snapshots`]) over
+/// `final.pasac` and the checkpoints before it, for a run that ended at step `end`; `None` for
+/// a run of one snapshot, or one stopped before its first checkpoint.
+fn save_snapshots(cfg: &TrainConfig, out: &Path, end: u64) -> Result<Option<PathBuf>> {
+    if cfg.snapshots <= 1 || cfg.checkpoint_every == 0 {
+        return Ok(None);
+    }
+    // Checkpoints are written at the multiples below the run's end (the final one is the end).
+    let last = (end.saturating_sub(1) / cfg.checkpoint_every) * cfg.checkpoint_every;
+    let mut members: Vec<PathBuf> = (0..cfg.snapshots as u64 - 1)
+        .map_while(|i| {
+            let step = last.checked_sub(i * cfg.checkpoint_every)?;
+            (step > 0).then(|| PathBuf::from(format!("checkpoint_{step}.pasac")))
+        })
+        .collect();
+    if members.is_empty() {
+        return Ok(None);
+    }
+    for file in &members {
+        let path = out.join(file);
+        if !path.is_file() {
+            return Err(invalid(
+                "snapshots",
+                format!("{} is missing: the manifest cannot list it", path.display()),
+            ));
+        }
+    }
+    members.reverse();
+    members.push(PathBuf::from("final.pasac"));
+    let path = out.join("final.toml");
+    EnsembleManifest {
+        members,
+        accel: cfg.ensemble_accel,
+    }
+    .write(&path)?;
+    Ok(Some(path))
+}
+
 /// Trains a fresh agent for `cfg.steps` steps, writing `train_log.csv`, `train_config.json`,
 /// periodic `checkpoint_<step>.pasac` and `final.pasac` into `out`, and a training state every
 /// 10,000 steps ([`StateOptions::default`]). `on_step` is called after every environment step
@@ -539,7 +577,9 @@ impl TrainRun {
             return Err(e);
         }
         let checkpoint = if suspended.is_none() {
-            save_policy(&agents, cfg, out, "final")?
+            let end = if stopped { last_step } else { cfg.steps };
+            let path = save_policy(&agents, cfg, out, "final")?;
+            save_snapshots(cfg, out, end)?.unwrap_or(path)
         } else {
             out.join("final.pasac")
         };
