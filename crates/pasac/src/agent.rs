@@ -12,7 +12,9 @@ use crate::adam::{Adam, AdamMode};
 use crate::config::{CriticReduction, ParamHeads, PasacConfig};
 use crate::critic_view::{ExecutedView, critic_action_dim};
 use crate::error::{AgentError, DataError, check_finite, check_len};
-use crate::nets::{LayerTensors, Mlp, NetworkSizes, Networks, ensemble_forward, mlp_forward};
+use crate::nets::{
+    LayerTensors, Mlp, NetworkSizes, Networks, ensemble_forward, mlp_forward, mlp_forward_normed,
+};
 use crate::replay::{Batch, ReplayBuffer, Transition};
 use crate::space::{HybridAction, HybridActionSpace};
 
@@ -558,7 +560,11 @@ impl Agent {
             TensorData::new(self.host_xq.clone(), [1, width]),
             &self.device,
         );
-        let q = self.nets.critic.forward(x).into_data();
+        let q = self
+            .nets
+            .critic
+            .forward(x, self.config.critic_layer_norm)
+            .into_data();
         out.clear();
         out.extend_from_slice(q.as_slice::<f32>().expect("f32 critic output"));
         Ok(())
@@ -574,7 +580,11 @@ impl Agent {
             TensorData::new(obs.to_vec(), [1, self.obs_dim]),
             &self.device,
         );
-        let v = self.nets.value.forward(x).into_data();
+        let v = self
+            .nets
+            .value
+            .forward_normed(x, self.config.critic_layer_norm)
+            .into_data();
         Ok(v.as_slice::<f32>().expect("f32 value output")[0])
     }
 
@@ -781,7 +791,8 @@ impl Agent {
         // Bellman target y = r + gamma * (1 - terminal) * V_target(s'), no gradient.
         let smoothing = self.config.temporal_smoothness > 0.0 && nc > 0;
         let next_obs_ad = smoothing.then(|| next_obs.clone().autodiff());
-        let v_next = self.nets.value_target.forward(next_obs);
+        let norm = self.config.critic_layer_norm;
+        let v_next = self.nets.value_target.forward_normed(next_obs, norm);
         let y = rew + (not_done * v_next).mul_scalar(self.config.gamma);
 
         // Lift the trainable parameters onto the autodiff device.
@@ -846,7 +857,7 @@ impl Agent {
         };
 
         // Every Q on the stored actions (trainable) ...
-        let q = ensemble_forward(&critic_p, xq.autodiff());
+        let q = ensemble_forward(&critic_p, xq.autodiff(), norm);
         // ... and on the fresh actions with the critic frozen (gradient flows only into u).
         let critic_frozen = self.nets.critic.tensors();
         let u = match &self.executed_view {
@@ -854,7 +865,7 @@ impl Agent {
             None => u,
         };
         let xn = Tensor::cat(vec![obs_ad.clone(), u], 1);
-        let q_fresh = ensemble_forward(&critic_frozen, xn);
+        let q_fresh = ensemble_forward(&critic_frozen, xn, norm);
         let q_pi = q_fresh.clone().min_dim(0).reshape([bsz, 1]);
         // V's target keeps a minimum whatever the actor follows: over all the critics, or the
         // first `value_critics` of them.
@@ -879,7 +890,7 @@ impl Agent {
                 (mean - std.mul_scalar(stds)).reshape([bsz, 1])
             }
         };
-        let v = mlp_forward(&value_p, obs_ad);
+        let v = mlp_forward_normed(&value_p, obs_ad, norm);
 
         let q_loss = (q.clone() - y.reshape([1, bsz, 1]).autodiff())
             .square()

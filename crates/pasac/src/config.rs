@@ -182,6 +182,20 @@ pub struct PasacConfig {
     /// serialised configs while 0.
     #[serde(skip_serializing_if = "is_zero_f32")]
     pub temporal_smoothness: f32,
+    /// Layer normalisation in the value networks (the soft Q networks, V and V's target): every
+    /// hidden layer's pre-activations normalised to mean 0 and variance 1 across its units before
+    /// the ReLU (Ba et al. 2016; without a learned gain or shift, so the parameters and the
+    /// checkpoint's shapes are unchanged). It bounds what a critic can extrapolate to actions the
+    /// data hardly covers and keeps its fit stable under several gradient steps a transition
+    /// (Ball et al., ICML 2023, "Efficient Online Reinforcement Learning with Offline Data";
+    /// with [`gradient_steps`](Self::gradient_steps) > 1). The actor is left as it is. Default
+    /// `false`: the paper's networks. Omitted from serialised configs while `false`.
+    #[serde(skip_serializing_if = "is_false")]
+    pub critic_layer_norm: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn is_zero_f32(v: &f32) -> bool {
@@ -412,6 +426,7 @@ impl Default for PasacConfig {
             target_entropy_discrete: None,
             n_step: 1,
             temporal_smoothness: 0.0,
+            critic_layer_norm: false,
         }
     }
 }

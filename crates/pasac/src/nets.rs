@@ -109,12 +109,17 @@ impl Mlp {
 
     /// Forward pass with the module's own parameters.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        self.forward_normed(x, false)
+    }
+
+    /// [`forward`](Self::forward), with every hidden layer [`layer_norm`]ed when `norm`.
+    pub fn forward_normed(&self, x: Tensor<2>, norm: bool) -> Tensor<2> {
         let last = self.layers.len() - 1;
         let mut x = x;
         for (i, l) in self.layers.iter().enumerate() {
             x = linear(x, l.weight.val(), Some(l.bias.val()));
             if i < last {
-                x = relu(x);
+                x = relu(if norm { layer_norm(x) } else { x });
             }
         }
         x
@@ -123,15 +128,32 @@ impl Mlp {
 
 /// Forward pass of an MLP given its layer tensors (e.g. lifted onto the autodiff device).
 pub fn mlp_forward(layers: &[LayerTensors<2, 1>], x: Tensor<2>) -> Tensor<2> {
+    mlp_forward_normed(layers, x, false)
+}
+
+/// [`mlp_forward`], with every hidden layer [`layer_norm`]ed before its ReLU when `norm`.
+pub fn mlp_forward_normed(layers: &[LayerTensors<2, 1>], x: Tensor<2>, norm: bool) -> Tensor<2> {
     let last = layers.len() - 1;
     let mut x = x;
     for (i, (w, b)) in layers.iter().enumerate() {
         x = linear(x, w.clone(), Some(b.clone()));
         if i < last {
-            x = relu(x);
+            x = relu(if norm { layer_norm(x) } else { x });
         }
     }
     x
+}
+
+/// The variance floor of [`layer_norm`] (PyTorch's `nn.LayerNorm` default).
+pub const LAYER_NORM_EPS: f32 = 1e-5;
+
+/// Layer normalisation without a gain or shift: each row of the last axis less its mean, over
+/// `sqrt(variance + 1e-5)` (the biased variance, as PyTorch's `nn.LayerNorm`).
+pub fn layer_norm<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    let mean = x.clone().mean_dim(D - 1);
+    let centred = x - mean;
+    let var = centred.clone().square().mean_dim(D - 1);
+    centred / var.add_scalar(LAYER_NORM_EPS).sqrt()
 }
 
 /// `n` layers of the same shape stacked on a leading axis: `[n, in, out]` weights, `[n, 1, out]`
@@ -217,21 +239,23 @@ impl QEnsemble {
             .collect()
     }
 
-    /// `[n, batch, 1]`: every Q of the `[batch, in]` input.
-    pub fn forward(&self, x: Tensor<2>) -> Tensor<3> {
-        ensemble_forward(&self.tensors(), x)
+    /// `[n, batch, 1]`: every Q of the `[batch, in]` input, hidden layers [`layer_norm`]ed when
+    /// `norm`.
+    pub fn forward(&self, x: Tensor<2>, norm: bool) -> Tensor<3> {
+        ensemble_forward(&self.tensors(), x, norm)
     }
 }
 
-/// Forward pass of the Q ensemble given its layer tensors: `[batch, in]` in, `[n, batch, 1]` out.
-pub fn ensemble_forward(layers: &[LayerTensors<3, 3>], x: Tensor<2>) -> Tensor<3> {
+/// Forward pass of the Q ensemble given its layer tensors: `[batch, in]` in, `[n, batch, 1]` out;
+/// every hidden layer [`layer_norm`]ed before its ReLU when `norm`.
+pub fn ensemble_forward(layers: &[LayerTensors<3, 3>], x: Tensor<2>, norm: bool) -> Tensor<3> {
     let last = layers.len() - 1;
     // [1, B, in] @ [n, in, h] broadcasts over the leading axis.
     let mut x: Tensor<3> = x.unsqueeze();
     for (i, (w, b)) in layers.iter().enumerate() {
         x = x.matmul(w.clone()) + b.clone();
         if i < last {
-            x = relu(x);
+            x = relu(if norm { layer_norm(x) } else { x });
         }
     }
     x
@@ -426,6 +450,47 @@ mod tests {
             critics,
             actor_average,
         }
+    }
+
+    #[test]
+    fn layer_norm_and_a_normed_critic_match_their_values_by_hand() {
+        let device = crate::backend::device("default").expect("a CPU backend");
+        let t = |v: Vec<f32>, shape: Vec<usize>| {
+            Tensor::<3>::from_data(TensorData::new(v, shape), &device)
+        };
+        // [1, 2, 3, 4]: mean 2.5, biased variance 1.25, so (x - 2.5) / sqrt(1.25 + 1e-5).
+        let x = Tensor::<2>::from_data(
+            TensorData::new(vec![1.0f32, 2.0, 3.0, 4.0], [1, 4]),
+            &device,
+        );
+        let got = layer_norm(x).into_data().to_vec::<f32>().unwrap();
+        let s = (1.25f32 + 1e-5).sqrt();
+        for (g, want) in got.iter().zip([-1.5 / s, -0.5 / s, 0.5 / s, 1.5 / s]) {
+            assert!((g - want).abs() < 1e-6, "{got:?}");
+        }
+        // One Q, 2 -> 3 -> 1: on x = [1, 0] the hidden pre-activations are [1, 2, 3]; plain,
+        // relu keeps them and the output is 1 + 2 + 2 * 3 + 0.5 = 9.5; normed, they become
+        // [-1, 0, 1] / sqrt(2/3 + 1e-5) and only the third passes: 0.5 + 2 / sqrt(2/3 + 1e-5).
+        let layers = vec![
+            (
+                t(vec![1.0, 2.0, 3.0, 0.0, 0.0, 0.0], vec![1, 2, 3]),
+                t(vec![0.0; 3], vec![1, 1, 3]),
+            ),
+            (
+                t(vec![1.0, 1.0, 2.0], vec![1, 3, 1]),
+                t(vec![0.5], vec![1, 1, 1]),
+            ),
+        ];
+        let x = || Tensor::<2>::from_data(TensorData::new(vec![1.0f32, 0.0], [1, 2]), &device);
+        let q = |norm| {
+            ensemble_forward(&layers, x(), norm)
+                .into_data()
+                .to_vec::<f32>()
+                .unwrap()[0]
+        };
+        assert!((q(false) - 9.5).abs() < 1e-6, "{}", q(false));
+        let want = 0.5 + 2.0 / (2.0f32 / 3.0 + 1e-5).sqrt();
+        assert!((q(true) - want).abs() < 1e-5, "{} against {want}", q(true));
     }
 
     #[test]
