@@ -255,6 +255,11 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_their_trials() {
             100_000,
         ),
         ("tuned-round1.toml", "tuning/t11-t10-hold3.toml", 150_000),
+        (
+            "ensemble-members.toml",
+            "tuning/t68-t51-actor-average.toml",
+            100_000,
+        ),
     ] {
         let (tuned, trial) = (load(tuned), load(trial));
         assert_eq!(tuned.steps, steps);
