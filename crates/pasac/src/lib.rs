@@ -22,8 +22,9 @@
 //!   ([`LrSchedule`], for the critics on a schedule of their own if wanted:
 //!   [`PasacConfig::critic_lr_schedule`]); optionally a Polyak average of the actor as the
 //!   greedy policy ([`PasacConfig::actor_average_tau`]) and CAPS' temporal smoothness on the
-//!   actor ([`PasacConfig::temporal_smoothness`]); every other default from the paper's
-//!   Table 2 ([`PasacConfig`]).
+//!   actor ([`PasacConfig::temporal_smoothness`]); layer norm in the value networks
+//!   ([`PasacConfig::critic_layer_norm`]); every other default from the paper's Table 2
+//!   ([`PasacConfig`]).
 //! - Replay: a fixed-capacity ring buffer on flat `f32` storage (growing as it fills) with
 //!   seeded uniform sampling; terminal and truncated transitions are kept apart (truncation is
 //!   bootstrapped).

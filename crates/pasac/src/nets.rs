@@ -463,7 +463,7 @@ mod tests {
             TensorData::new(vec![1.0f32, 2.0, 3.0, 4.0], [1, 4]),
             &device,
         );
-        let got = layer_norm(x).into_data().to_vec::<f32>().unwrap();
+        let got = layer_norm(x).into_data().try_to_vec::<f32>().unwrap();
         let s = (1.25f32 + 1e-5).sqrt();
         for (g, want) in got.iter().zip([-1.5 / s, -0.5 / s, 0.5 / s, 1.5 / s]) {
             assert!((g - want).abs() < 1e-6, "{got:?}");
@@ -485,7 +485,7 @@ mod tests {
         let q = |norm| {
             ensemble_forward(&layers, x(), norm)
                 .into_data()
-                .to_vec::<f32>()
+                .try_to_vec::<f32>()
                 .unwrap()[0]
         };
         assert!((q(false) - 9.5).abs() < 1e-6, "{}", q(false));
