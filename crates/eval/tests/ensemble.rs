@@ -168,20 +168,39 @@ fn members_that_decide_on_different_steps_are_refused_by_name() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
-#[test]
-fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
-    let root = std::env::temp_dir().join(format!("lanechange-ensemble-r-{}", std::process::id()));
-    let mut cfg = TrainConfig {
-        steps: 300,
-        seed: 3,
-        checkpoint_every: 200,
-        members: 2,
-        ..TrainConfig::default()
-    };
+/// A run small enough for a test: one hidden layer of 8, updates from step 100, 10 s episodes.
+fn tiny() -> TrainConfig {
+    let mut cfg = TrainConfig::default();
     cfg.pasac.hidden = vec![8];
     cfg.pasac.batch_size = 16;
     cfg.pasac.learning_starts = 100;
     cfg.env.scenario.time_limit = 10.0;
+    cfg
+}
+
+/// The policy at `path` (a checkpoint or a manifest) loads and drives an episode.
+fn plays_an_episode(path: &Path) {
+    let env = EnvConfig::default();
+    let mut policy = controllers::load_pasac(path, &env).unwrap();
+    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
+    assert!(
+        run_episode(&mut lane_env, policy.as_mut(), 5, false)
+            .unwrap()
+            .steps
+            > 0
+    );
+}
+
+#[test]
+fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
+    let root = std::env::temp_dir().join(format!("lanechange-ensemble-r-{}", std::process::id()));
+    let cfg = TrainConfig {
+        steps: 300,
+        seed: 3,
+        checkpoint_every: 200,
+        members: 2,
+        ..tiny()
+    };
     let out = root.join("run");
     let outcome = train(&cfg, &out, |_| {}, |_| {}).unwrap();
     assert_eq!(outcome.checkpoint, out.join("final.toml"));
@@ -208,15 +227,7 @@ fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
     );
     assert_eq!(manifest.accel, Combine::Median);
     assert!(out.join("checkpoint_200.toml").is_file());
-    let env = EnvConfig::default();
-    let mut policy = controllers::load_pasac(&outcome.checkpoint, &env).unwrap();
-    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
-    assert!(
-        run_episode(&mut lane_env, policy.as_mut(), 5, false)
-            .unwrap()
-            .steps
-            > 0
-    );
+    plays_an_episode(&outcome.checkpoint);
 
     // Regression: a second run into the same folder left the first run's config beside its
     // members, so they loaded under readings they were not trained with.
@@ -260,18 +271,14 @@ fn an_ensemble_run_writes_its_members_and_a_manifest_that_loads() {
 #[test]
 fn a_snapshot_run_lists_its_last_checkpoints_and_trains_as_one_learner() {
     let root = std::env::temp_dir().join(format!("lanechange-ensemble-s-{}", std::process::id()));
-    let mut cfg = TrainConfig {
+    let cfg = TrainConfig {
         steps: 400,
         seed: 5,
         checkpoint_every: 100,
         snapshots: 3,
         ensemble_accel: Combine::Mean,
-        ..TrainConfig::default()
+        ..tiny()
     };
-    cfg.pasac.hidden = vec![8];
-    cfg.pasac.batch_size = 16;
-    cfg.pasac.learning_starts = 100;
-    cfg.env.scenario.time_limit = 10.0;
     let out = root.join("run");
     let outcome = train(&cfg, &out, |_| {}, |_| {}).unwrap();
     assert_eq!(outcome.checkpoint, out.join("final.toml"));
@@ -286,15 +293,7 @@ fn a_snapshot_run_lists_its_last_checkpoints_and_trains_as_one_learner() {
         names.iter().map(|n| out.join(n)).collect::<Vec<_>>()
     );
     assert_eq!(manifest.accel, Combine::Mean);
-    let env = EnvConfig::default();
-    let mut policy = controllers::load_pasac(&outcome.checkpoint, &env).unwrap();
-    let mut lane_env = LaneChangeEnv::new(env, 1).unwrap();
-    assert!(
-        run_episode(&mut lane_env, policy.as_mut(), 5, false)
-            .unwrap()
-            .steps
-            > 0
-    );
+    plays_an_episode(&outcome.checkpoint);
 
     // The field changes what is written, not what is learned: one snapshot, the same bytes.
     let single = TrainConfig {
