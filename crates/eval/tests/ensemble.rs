@@ -311,6 +311,12 @@ fn a_snapshot_run_lists_its_last_checkpoints_and_trains_as_one_learner() {
         );
     }
 
+    // Regression: a one-snapshot run into the snapshot run's folder left its `final.toml`, which
+    // `scripts/tuning-trial.sh` and `revalidate.py` read first, so the old ensemble stood in for
+    // the new run.
+    train(&single, &out, |_| {}, |_| {}).unwrap();
+    assert!(!out.join("final.toml").exists());
+
     // A run stopped at step 250 wrote the checkpoints at 100 and 200: the manifest lists those.
     let stopped = train_until(
         &cfg,

@@ -27,8 +27,9 @@ pub struct Progress {
 /// What a run produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOutcome {
-    /// The final checkpoint, or for an ensemble ([`TrainConfig::members`]) its manifest
-    /// `final.toml` (not written when the run was [suspended](Self::suspended)).
+    /// The final checkpoint, or for an ensemble ([`TrainConfig::members`],
+    /// [`TrainConfig::snapshots`]) its manifest `final.toml` (not written when the run was
+    /// [suspended](Self::suspended)).
     pub checkpoint: PathBuf,
     /// The CSV log.
     pub log: PathBuf,
@@ -578,8 +579,19 @@ impl TrainRun {
         }
         let checkpoint = if suspended.is_none() {
             let end = if stopped { last_step } else { cfg.steps };
-            let path = save_policy(&agents, cfg, out, "final")?;
-            save_snapshots(cfg, out, end)?.unwrap_or(path)
+            let policy = save_policy(&agents, cfg, out, "final")?;
+            match save_snapshots(cfg, out, end)? {
+                Some(manifest) => manifest,
+                None => {
+                    // A folder reused from an ensemble's run keeps its manifest, which readers
+                    // of the folder (`final.toml` first) would take for this run's policy.
+                    let stale = out.join("final.toml");
+                    if agents.len() == 1 && stale.is_file() {
+                        std::fs::remove_file(&stale).map_err(io(&stale))?;
+                    }
+                    policy
+                }
+            }
         } else {
             out.join("final.pasac")
         };
