@@ -11,7 +11,7 @@ use crate::env::{Action, EnvConfig, FirstInputBound, OBS_DIM, ObsScale, Observat
 use crate::error::{EvalError, Result, invalid};
 use crate::keys::ControllerKind;
 use crate::reward::RewardConfig;
-use crate::train::ActionReading;
+use crate::train::{ActionDecoder, ActionReading};
 
 /// A lane-change controller: an observation in, a hybrid action out.
 pub trait Controller {
@@ -369,7 +369,7 @@ impl Controller for RuleController {
 pub struct PasacController {
     agent: Agent,
     scale: ObsScale,
-    reading: ActionReading,
+    decoder: ActionDecoder,
     hold: ChangeHold,
     env: EnvConfig,
     action: HybridAction,
@@ -407,7 +407,7 @@ impl PasacController {
     /// ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)).
     pub fn with_learner(mut self, cfg: &crate::train::TrainConfig) -> Self {
         self.scale = cfg.env.obs;
-        self.reading = cfg.action;
+        self.decoder = ActionDecoder::new(cfg.action, &self.env);
         self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
         self.decision_steps = cfg.decision_steps.max(1);
         self.potential = cfg.potential();
@@ -428,11 +428,11 @@ impl PasacController {
         scale * self.potential.phi(obs, env)
     }
 
-    /// Whether the policy keeps state within an episode (a hold after a lane change, or a
-    /// decision held over several steps), so that one instance must not act for several
-    /// episodes at once.
+    /// Whether the policy keeps state within an episode (a hold after a lane change, a
+    /// decision held over several steps, or the MPC under its action reading), so that one
+    /// instance must not act for several episodes at once.
     pub fn is_stateful(&self) -> bool {
-        self.hold.hold > 0.0 || self.decision_steps > 1
+        self.hold.hold > 0.0 || self.decision_steps > 1 || self.decoder.reading().is_stateful()
     }
 
     /// Environment steps per decision (from its `train_config.json`; 1 without one).
@@ -447,7 +447,13 @@ impl PasacController {
 
     /// What the policy's continuous action means (from its `train_config.json`).
     pub fn action_reading(&self) -> ActionReading {
-        self.reading
+        self.decoder.reading()
+    }
+
+    /// A fresh decoder of its action reading in its environment (for probing it at states
+    /// outside an episode).
+    pub fn action_decoder(&self) -> ActionDecoder {
+        ActionDecoder::new(self.decoder.reading(), &self.env)
     }
 
     /// The agent (for probing its critics).
@@ -478,7 +484,7 @@ impl PasacController {
         Ok(Self {
             agent,
             scale: env.obs,
-            reading: ActionReading::Accel,
+            decoder: ActionDecoder::new(ActionReading::Accel, env),
             hold: ChangeHold::new(0.0, env.sim.dt),
             env: *env,
             action,
@@ -497,6 +503,7 @@ impl Controller for PasacController {
     }
     fn reset(&mut self) {
         self.hold.reset();
+        self.decoder.reset();
         self.since_decision = 0;
     }
     /// Decides every `decision_steps` steps, as in training: between decisions the held
@@ -511,7 +518,7 @@ impl Controller for PasacController {
         }
         self.since_decision = (self.since_decision + 1) % self.decision_steps;
         let u = f64::from(self.action.continuous[0]);
-        let accel = self.reading.accel(u, obs, &self.env);
+        let accel = self.decoder.accel(u, obs)?;
         if !accel.is_finite() {
             return Err(EvalError::Invalid {
                 field: "pasac action",

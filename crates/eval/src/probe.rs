@@ -62,14 +62,16 @@ pub fn sweep(
     for &v in speeds {
         let obs = free_road_observation(base, v, 0.0)?;
         let x = obs.normalized(pasac.obs_scale());
-        let reading = pasac.action_reading();
+        let mut decoder = pasac.action_decoder();
         // A shaped learner's critics hold Q - phi: phi added back reads them under our reward.
         let phi = pasac.critic_offset(&obs) as f32;
         let value = pasac.agent_mut().state_value(&x)? + phi;
         let greedy = pasac.agent_mut().act_deterministic(&x)?;
         let mut q_keep = Vec::with_capacity(accels.len());
         for &a in accels {
-            let u = reading.action_for(a, &obs, base);
+            // A fresh episode for each: the probe's states are not a trajectory.
+            decoder.reset();
+            let u = decoder.action_for(a, &obs)?;
             // The greedy weights with the swept acceleration: the critics' view of "this lane
             // choice, that acceleration".
             let action = HybridAction {
@@ -79,6 +81,9 @@ pub fn sweep(
             pasac.agent_mut().q_values_into(&x, &action, &mut q)?;
             q_keep.push(q.iter().copied().fold(f32::INFINITY, f32::min) + phi);
         }
+        // A fresh episode at each speed: without it a policy that holds its decisions would
+        // report the first speed's action at the next ones.
+        pasac.reset();
         let greedy_env = pasac.act(&obs)?;
         rows.push(SweepRow {
             speed: v,
@@ -149,7 +154,7 @@ pub fn behind_leader(
             q_keep,
             q_change,
             greedy_change: greedy.discrete == 1,
-            greedy_accel: pasac.action_reading().accel(u, &obs, base),
+            greedy_accel: pasac.action_decoder().accel(u, &obs)?,
         });
     }
     Ok(rows)

@@ -7,7 +7,7 @@ mod resume;
 mod run;
 mod shaping;
 
-pub use reading::ActionReading;
+pub use reading::{ActionDecoder, ActionReading};
 pub use resume::{config_differences, resume_config};
 pub use run::{
     DEFAULT_STATE_EVERY, Progress, StateOptions, StepControl, TrainOutcome, TrainRun, train,
@@ -360,7 +360,7 @@ pub struct PasacEnv {
     active: usize,
     bootstrap_at_road_end: bool,
     reward_scale: f64,
-    action: ActionReading,
+    action: ActionDecoder,
     hold: ChangeHold,
     decision_steps: u32,
     /// The shaping potential; all weights 0: no shaping.
@@ -378,12 +378,13 @@ impl PasacEnv {
     /// Wraps `env`.
     pub fn new(env: LaneChangeEnv, bootstrap_at_road_end: bool) -> Self {
         let dt = env.config().sim.dt;
+        let action = ActionDecoder::new(ActionReading::Accel, env.config());
         Self {
             envs: vec![env],
             active: 0,
             bootstrap_at_road_end,
             reward_scale: 1.0,
-            action: ActionReading::Accel,
+            action,
             hold: ChangeHold::new(0.0, dt),
             decision_steps: 1,
             potential: Potential::default(),
@@ -402,7 +403,7 @@ impl PasacEnv {
 
     /// Reads the learner's continuous action as `reading` says ([`TrainConfig::action`]).
     pub fn with_action_reading(mut self, reading: ActionReading) -> Self {
-        self.action = reading;
+        self.action = ActionDecoder::new(reading, self.env().config());
         self
     }
 
@@ -509,6 +510,7 @@ impl pasac::Environment for PasacEnv {
         obs.copy_from_slice(&o.normalized(&self.env().config().obs));
         self.log = EpisodeLog::default();
         self.hold.reset();
+        self.action.reset();
         Ok(())
     }
 
@@ -519,7 +521,7 @@ impl pasac::Environment for PasacEnv {
         let mut k = 0;
         let s = loop {
             let obs = self.env().observation();
-            let accel = self.action.accel(u, &obs, self.env().config());
+            let accel = self.action.accel(u, &obs)?;
             let excess_cost = self.cap_excess(&obs, accel);
             let (_, holding) = self.hold.observe(&obs);
             let s = self.env_mut().step(Action {

@@ -77,7 +77,7 @@ fn speeds_under_the_loop(reading: ActionReading, u: f64, from: f64, steps: usize
     env.reset(1).unwrap();
     (0..steps)
         .map(|_| {
-            let accel = reading.accel(u, &env.observation(), &cfg);
+            let accel = reading.accel(u, &env.observation(), &cfg).unwrap();
             let s = env
                 .step(Action {
                     accel,
@@ -183,7 +183,7 @@ fn decision_steps_sum_k_environment_steps_into_one_transition() {
     for i in 0..k {
         let s = by_hand
             .step(Action {
-                accel: reading.accel(u, &by_hand.observation(), &env),
+                accel: reading.accel(u, &by_hand.observation(), &env).unwrap(),
                 change_lane: i == 0,
             })
             .unwrap();
@@ -354,11 +354,11 @@ fn the_speed_loop_commands_a_ego_plus_u_plus_its_lag_toward_gain_times_the_error
     assert_eq!(reading.bound(&env), (-0.5, 0.5));
     // 1 m/s below v_safe, accelerating at 0.2: the loop adds 0.1 / 0.5 * (0.5 * 1.0 - 0.2) = 0.06.
     let obs = free_road_observation(&env, 12.89, 0.2).unwrap();
-    let a = reading.accel(0.1, &obs, &env);
+    let a = reading.accel(0.1, &obs, &env).unwrap();
     assert!((a - 0.36).abs() < 1e-9, "{a}");
-    assert!((reading.action_for(0.36, &obs, &env) - 0.1).abs() < 1e-9);
+    assert!((reading.action_for(0.36, &obs, &env).unwrap() - 0.1).abs() < 1e-9);
     // Clipped to the ego's limits like every reading.
-    assert_eq!(reading.accel(10.0, &obs, &env), env.sim.ego.a_max);
+    assert_eq!(reading.accel(10.0, &obs, &env).unwrap(), env.sim.ego.a_max);
     // Bad loops are refused by name.
     assert_refused_by_name(&[
         (
@@ -402,12 +402,12 @@ fn the_set_point_stiffness_adds_near_gain_times_the_clamped_error_by_hand() {
     // 0.1 m/s below v_safe, inside the band, not accelerating: the target is 0.5 * 0.1 + 2 *
     // 0.1 = 0.25, the loop adds 0.1 / 0.5 * 0.25 = 0.05 (the plain loop 0.01).
     let near = free_road_observation(&env, 13.79, 0.0).unwrap();
-    assert!((reading.accel(0.0, &near, &env) - 0.05).abs() < 1e-9);
-    assert!((speed_loop(0.0).accel(0.0, &near, &env) - 0.01).abs() < 1e-9);
+    assert!((reading.accel(0.0, &near, &env).unwrap() - 0.05).abs() < 1e-9);
+    assert!((speed_loop(0.0).accel(0.0, &near, &env).unwrap() - 0.01).abs() < 1e-9);
     // 1 m/s above, outside: 0.5 * -1 + 2 * -0.2 = -0.9, so -0.18 (the plain loop -0.1).
     let far = free_road_observation(&env, 14.89, 0.0).unwrap();
-    assert!((reading.accel(0.0, &far, &env) + 0.18).abs() < 1e-9);
-    assert!((reading.action_for(-0.08, &far, &env) - 0.1).abs() < 1e-9);
+    assert!((reading.accel(0.0, &far, &env).unwrap() + 0.18).abs() < 1e-9);
+    assert!((reading.action_for(-0.08, &far, &env).unwrap() - 0.1).abs() < 1e-9);
     // A bad band is refused by name, and the plain loop writes neither field.
     assert_refused_by_name(&[
         (
@@ -456,22 +456,22 @@ fn the_gap_law_caps_the_speed_loops_target_behind_a_sensed_leader_by_hand() {
         a_ego: 0.0,
         ..Observation::default()
     };
-    let a = reading.accel(0.1, &obs, &env);
+    let a = reading.accel(0.1, &obs, &env).unwrap();
     assert!((a - (0.1 - 0.1325)).abs() < 1e-9, "{a}");
-    assert!((reading.action_for(a, &obs, &env) - 0.1).abs() < 1e-9);
+    assert!((reading.action_for(a, &obs, &env).unwrap() - 0.1).abs() < 1e-9);
     // No leader sensed (the gap at the sensing range): the speed law alone, 0.2 * 0.945.
     let free = Observation {
         d_p: env.sim.sensing_range,
         v_p: 12.0,
         ..obs
     };
-    assert!((reading.accel(0.0, &free, &env) - 0.189).abs() < 1e-9);
+    assert!((reading.accel(0.0, &free, &env).unwrap() - 0.189).abs() < 1e-9);
     // A far leader leaves the speed law in charge as well: 0.5 * 0 + 0.0625 * 75 > 0.945.
     let far = Observation { d_p: 100.0, ..free };
-    assert!((reading.accel(0.0, &far, &env) - 0.189).abs() < 1e-9);
+    assert!((reading.accel(0.0, &far, &env).unwrap() - 0.189).abs() < 1e-9);
     // gap_gain 0 is the speed loop as it was, and is not written into train_config.json.
     let plain = speed_loop(0.0);
-    assert!((plain.accel(0.1, &obs, &env) - (0.1 + 0.189)).abs() < 1e-9);
+    assert!((plain.accel(0.1, &obs, &env).unwrap() - (0.1 + 0.189)).abs() < 1e-9);
     let json = serde_json::to_string(&plain).unwrap();
     assert!(!json.contains("gap_gain"), "{json}");
 }
@@ -497,7 +497,7 @@ fn the_gap_law_alone_follows_a_slower_leader_at_d_safe() {
             // read against its own speed.
             late_errors.push(((obs.d_p - 25.0).abs(), (obs.v_ego - obs.v_p).abs()));
         }
-        let accel = reading.accel(0.0, &obs, &cfg);
+        let accel = reading.accel(0.0, &obs, &cfg).unwrap();
         let s = env
             .step(Action {
                 accel,

@@ -1,8 +1,10 @@
-//! What the learner's continuous action means ([`ActionReading`]): only the learner sees it; the
+//! What the learner's continuous action means ([`ActionReading`]) and the decoder that turns it
+//! into the acceleration commanded ([`ActionDecoder`]): only the learner sees the action; the
 //! environment is always commanded an acceleration.
 
 use serde::{Deserialize, Serialize};
 
+use crate::controllers::{AccController, Controller};
 use crate::env::{EnvConfig, Observation};
 use crate::error::{Result, invalid};
 
@@ -65,6 +67,19 @@ pub enum ActionReading {
         #[serde(default, skip_serializing_if = "is_zero")]
         near_band: f64,
     },
+    /// A correction of the MPC's acceleration: the command is `a_mpc + u`, clipped to `[a_min,
+    /// a_max]`, with `u` in `[-max_residual, max_residual]` m/s² and `a_mpc` the current lane's
+    /// MPC (the ACC row's controller, [`AccController`], under the environment's
+    /// [`EnvConfig::mpc`] settings) solved afresh at every step. The learner keeps its lane
+    /// decision and corrects the longitudinal control of the part that does not learn, as in
+    /// residual policy learning (Silver et al. 2018; Johannink et al. 2019): `u = 0` with no
+    /// change request drives exactly as the ACC row. The MPC keeps state within an episode (its
+    /// leader-speed filter), so only an [`ActionDecoder`] reads it. In TOML:
+    /// `action = { mpc_residual = { max_residual = 0.5 } }`.
+    MpcResidual {
+        /// The largest correction, m/s² (> 0).
+        max_residual: f64,
+    },
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -83,7 +98,13 @@ impl ActionReading {
             Self::AccelChange { max_change } | Self::SpeedLoop { max_change, .. } => {
                 (-max_change, max_change)
             }
+            Self::MpcResidual { max_residual } => (-max_residual, max_residual),
         }
+    }
+
+    /// Whether the reading keeps state within an episode (the MPC of [`Self::MpcResidual`]).
+    pub fn is_stateful(&self) -> bool {
+        matches!(self, Self::MpcResidual { .. })
     }
 
     /// The loop's part of the command's change at `obs` (0 but for [`Self::SpeedLoop`]), m/s².
@@ -110,29 +131,58 @@ impl ActionReading {
                 }
                 env.sim.dt / lag_s * (target - obs.a_ego)
             }
-            Self::Accel | Self::AccelChange { .. } => 0.0,
+            Self::Accel | Self::AccelChange { .. } | Self::MpcResidual { .. } => 0.0,
         }
     }
 
-    /// The acceleration commanded for the learner's action `u` at `obs`, m/s².
-    pub fn accel(&self, u: f64, obs: &Observation, env: &EnvConfig) -> f64 {
+    /// The error of the stateless readings' functions under [`Self::MpcResidual`].
+    fn needs_decoder(&self) -> Result<()> {
+        if self.is_stateful() {
+            return Err(invalid(
+                "action",
+                "mpc_residual reads the MPC's command, which only an ActionDecoder keeps",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The acceleration commanded for the learner's action `u` at `obs`, m/s², for a reading
+    /// that keeps no state (all but [`Self::MpcResidual`], refused by name: use an
+    /// [`ActionDecoder`]).
+    pub fn accel(&self, u: f64, obs: &Observation, env: &EnvConfig) -> Result<f64> {
+        self.needs_decoder()?;
+        Ok(self.compose(u, obs, env, 0.0))
+    }
+
+    /// The learner's action that commands `accel` at `obs` (the inverse of [`Self::accel`]
+    /// inside its clipping; it may lie outside [`Self::bound`]), for a reading that keeps no
+    /// state, as [`Self::accel`].
+    pub fn action_for(&self, accel: f64, obs: &Observation, env: &EnvConfig) -> Result<f64> {
+        self.needs_decoder()?;
+        Ok(self.invert(accel, obs, env, 0.0))
+    }
+
+    /// The command for `u` at `obs` on top of `base` (the MPC's command; read only by
+    /// [`Self::MpcResidual`]).
+    fn compose(&self, u: f64, obs: &Observation, env: &EnvConfig, base: f64) -> f64 {
         let (lo, hi) = (env.sim.ego.a_min, env.sim.ego.a_max);
         match self {
             Self::Accel => u,
             Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
                 (obs.a_ego + u + self.feedback(obs, env)).clamp(lo, hi)
             }
+            Self::MpcResidual { .. } => (base + u).clamp(lo, hi),
         }
     }
 
-    /// The learner's action that commands `accel` at `obs` (the inverse of [`Self::accel`]
-    /// inside its clipping; it may lie outside [`Self::bound`]).
-    pub fn action_for(&self, accel: f64, obs: &Observation, env: &EnvConfig) -> f64 {
+    /// The inverse of [`Self::compose`] inside its clipping.
+    fn invert(&self, accel: f64, obs: &Observation, env: &EnvConfig, base: f64) -> f64 {
         match self {
             Self::Accel => accel,
             Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
                 accel - obs.a_ego - self.feedback(obs, env)
             }
+            Self::MpcResidual { .. } => accel - base,
         }
     }
 
@@ -148,6 +198,9 @@ impl ActionReading {
             Self::Accel => Ok(()),
             Self::AccelChange { max_change } => {
                 positive("action.accel_change.max_change", max_change)
+            }
+            Self::MpcResidual { max_residual } => {
+                positive("action.mpc_residual.max_residual", max_residual)
             }
             Self::SpeedLoop {
                 max_change,
@@ -190,5 +243,65 @@ impl ActionReading {
                 Ok(())
             }
         }
+    }
+}
+
+/// Turns the learner's continuous action into the acceleration commanded under an
+/// [`ActionReading`], keeping what the reading needs within an episode: the current lane's MPC
+/// under [`ActionReading::MpcResidual`] (built on first use, so that building a decoder cannot
+/// fail). One decoder serves one episode at a time; [`Self::reset`] it at every episode's start.
+pub struct ActionDecoder {
+    reading: ActionReading,
+    env: EnvConfig,
+    mpc: Option<AccController>,
+}
+
+impl ActionDecoder {
+    /// A decoder of `reading` in the environment `env`.
+    pub fn new(reading: ActionReading, env: &EnvConfig) -> Self {
+        Self {
+            reading,
+            env: *env,
+            mpc: None,
+        }
+    }
+
+    /// The reading it decodes.
+    pub fn reading(&self) -> ActionReading {
+        self.reading
+    }
+
+    /// Forgets the episode (the MPC's leader-speed filter).
+    pub fn reset(&mut self) {
+        if let Some(mpc) = &mut self.mpc {
+            mpc.reset();
+        }
+    }
+
+    /// The MPC's command at `obs` under [`ActionReading::MpcResidual`] (0 under the others).
+    /// Each call is one step of the MPC's episode: its leader filter reads `obs`.
+    fn base(&mut self, obs: &Observation) -> Result<f64> {
+        if !self.reading.is_stateful() {
+            return Ok(0.0);
+        }
+        let mpc = match &mut self.mpc {
+            Some(mpc) => mpc,
+            None => self.mpc.insert(AccController::new(&self.env)?),
+        };
+        Ok(mpc.act(obs)?.accel)
+    }
+
+    /// The acceleration commanded for the learner's action `u` at `obs`, m/s²: one step.
+    pub fn accel(&mut self, u: f64, obs: &Observation) -> Result<f64> {
+        let base = self.base(obs)?;
+        Ok(self.reading.compose(u, obs, &self.env, base))
+    }
+
+    /// The learner's action that commands `accel` at `obs` (the inverse of [`Self::accel`]
+    /// inside its clipping; it may lie outside [`ActionReading::bound`]): one step, as
+    /// [`Self::accel`].
+    pub fn action_for(&mut self, accel: f64, obs: &Observation) -> Result<f64> {
+        let base = self.base(obs)?;
+        Ok(self.reading.invert(accel, obs, &self.env, base))
     }
 }
