@@ -8,7 +8,8 @@
 //! [`train`]ing (with training states, so that a killed run resumes bit for bit:
 //! [`train::TrainRun`]; or several learners on one stream, saved as an ensemble:
 //! [`train::TrainConfig::members`]; or a run's last checkpoints listed as one:
-//! [`train::TrainConfig::snapshots`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
+//! [`train::TrainConfig::snapshots`]; or a learner correcting the MPC's acceleration:
+//! [`train::ActionReading::MpcResidual`]), the [`probe`] of a controller (the empty road; PASAC's lane decision
 //! behind a slow leader), a top-down [`render`]er with GIF clips ([`video`]), and the metrics,
 //! tables and figures of Tables 3-4 and Figures 3-6, keyed by a table row ([`ControllerId`]: a
 //! [`ControllerKind`] under a name, so that several PASAC rows, [`rows`], sit side by side) and

@@ -1,5 +1,5 @@
 //! Training PASAC on the lane-change environment (Algorithm 1 with Table 2's hyperparameters):
-//! the config, the environment as the learner sees it, and (in [`run`] and [`resume`]) the loop,
+//! the config, the environment as the learner sees it, and (in the private modules `run` and `resume`, re-exported here) the loop,
 //! its CSV log, its checkpoints and its training states.
 
 mod reading;

@@ -10,7 +10,10 @@ use lanechange_eval::train::{
 };
 use pasac::{Agent, Device, Environment, HybridAction, PasacConfig};
 
-const RESIDUAL: ActionReading = ActionReading::MpcResidual { max_residual: 0.5 };
+const RESIDUAL: ActionReading = ActionReading::MpcResidual {
+    max_residual: 0.5,
+    dead_zone: 0.0,
+};
 
 /// The learner's environment under the reading with the action `u` and no change request
 /// against the ACC row on the same seed: every reward and observation equal, step by step, for
@@ -99,10 +102,54 @@ fn a_bad_residual_bound_is_refused_by_name() {
         let e = cfg.validate().unwrap_err().to_string();
         assert!(e.contains("action.mpc_residual.max_residual"), "{bad}: {e}");
     }
+    for bad in ["-0.1", "0.5", "0.7", "nan"] {
+        let cfg: TrainConfig = toml::from_str(&format!(
+            "action = {{ mpc_residual = {{ max_residual = 0.5, dead_zone = {bad} }} }}"
+        ))
+        .unwrap();
+        let e = cfg.validate().unwrap_err().to_string();
+        assert!(e.contains("action.mpc_residual.dead_zone"), "{bad}: {e}");
+    }
     let good: TrainConfig =
         toml::from_str("action = { mpc_residual = { max_residual = 0.5 } }").unwrap();
     good.validate().unwrap();
     assert_eq!(good.action, RESIDUAL);
+}
+
+/// With a dead zone the correction is the output shrunk toward 0 by it: nothing inside the
+/// zone, `u - dead_zone` above it (by hand: 0.4 - 0.25 = 0.15), and `action_for` inverts it
+/// outside the zone.
+#[test]
+fn the_dead_zone_shrinks_the_output_toward_zero() {
+    let env = EnvConfig::default();
+    let obs = free_road_observation(&env, 11.89, 0.0).unwrap();
+    let mpc = AccController::new(&env).unwrap().act(&obs).unwrap().accel;
+    let zoned = ActionReading::MpcResidual {
+        max_residual: 0.5,
+        dead_zone: 0.25,
+    };
+    let mut decoder = ActionDecoder::new(zoned, &env);
+    for (u, correction) in [
+        (0.0, 0.0),
+        (0.2, 0.0),
+        (-0.25, 0.0),
+        (0.4, 0.15),
+        (-0.5, -0.25),
+    ] {
+        decoder.reset();
+        let a = decoder.accel(u, &obs).unwrap();
+        assert!(
+            (a - (mpc + correction)).abs() < 1e-12,
+            "u {u}: {a} vs {}",
+            mpc + correction
+        );
+        if correction != 0.0 {
+            decoder.reset();
+            assert!((decoder.action_for(a, &obs).unwrap() - u).abs() < 1e-12);
+        }
+    }
+    decoder.reset();
+    assert_eq!(decoder.action_for(mpc, &obs).unwrap(), 0.0);
 }
 
 fn controller(cfg: &TrainConfig) -> PasacController {

@@ -243,10 +243,10 @@ impl PasacCore {
     ) -> PyResult<Bound<'py, PyTuple>> {
         if self.ctrl.is_stateful() {
             return Err(value_error(
-                "this policy holds after a lane change or holds each decision over several \
-                 steps (train_config.json's change_hold_s, decision_steps), so it keeps state \
-                 per episode: act on each environment with its own policy, \
-                 calling reset() at every episode start",
+                "this policy holds after a lane change, holds each decision over several \
+                 steps or corrects the MPC (train_config.json's change_hold_s, decision_steps, \
+                 action = mpc_residual), so it keeps state per episode: act on each \
+                 environment with its own policy, calling reset() at every episode start",
             ));
         }
         let view = states.as_array();

@@ -76,9 +76,20 @@ pub enum ActionReading {
     /// change request drives exactly as the ACC row. The MPC keeps state within an episode (its
     /// leader-speed filter), so only an [`ActionDecoder`] reads it. In TOML:
     /// `action = { mpc_residual = { max_residual = 0.5 } }`.
+    ///
+    /// With `dead_zone > 0` the correction is `u` shrunk toward 0 by it, `sign(u) max(|u| -
+    /// dead_zone, 0)` (at most `max_residual - dead_zone`), so that an output near 0 corrects
+    /// nothing at all: the speed term is linear in the error, and a learner's mean output is
+    /// never exactly 0, so without the zone its small bias holds the speed off the set point
+    /// for the whole road. In TOML: `action = { mpc_residual = { max_residual = 0.5, dead_zone
+    /// = 0.25 } }`.
     MpcResidual {
-        /// The largest correction, m/s² (> 0).
+        /// The bound of the learner's output, m/s² (> 0).
         max_residual: f64,
+        /// The output that corrects nothing, m/s² (in `[0, max_residual)`; 0, the default: the
+        /// output is the correction).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        dead_zone: f64,
     },
 }
 
@@ -98,7 +109,7 @@ impl ActionReading {
             Self::AccelChange { max_change } | Self::SpeedLoop { max_change, .. } => {
                 (-max_change, max_change)
             }
-            Self::MpcResidual { max_residual } => (-max_residual, max_residual),
+            Self::MpcResidual { max_residual, .. } => (-max_residual, max_residual),
         }
     }
 
@@ -171,7 +182,10 @@ impl ActionReading {
             Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
                 (obs.a_ego + u + self.feedback(obs, env)).clamp(lo, hi)
             }
-            Self::MpcResidual { .. } => (base + u).clamp(lo, hi),
+            Self::MpcResidual { dead_zone, .. } => {
+                let correction = u.signum() * (u.abs() - dead_zone).max(0.0);
+                (base + correction).clamp(lo, hi)
+            }
         }
     }
 
@@ -182,7 +196,15 @@ impl ActionReading {
             Self::AccelChange { .. } | Self::SpeedLoop { .. } => {
                 accel - obs.a_ego - self.feedback(obs, env)
             }
-            Self::MpcResidual { .. } => accel - base,
+            Self::MpcResidual { dead_zone, .. } => {
+                // Any output inside the zone commands the MPC's own; 0 stands for them.
+                let correction = accel - base;
+                if correction == 0.0 {
+                    0.0
+                } else {
+                    correction.signum() * (correction.abs() + dead_zone)
+                }
+            }
         }
     }
 
@@ -199,8 +221,18 @@ impl ActionReading {
             Self::AccelChange { max_change } => {
                 positive("action.accel_change.max_change", max_change)
             }
-            Self::MpcResidual { max_residual } => {
-                positive("action.mpc_residual.max_residual", max_residual)
+            Self::MpcResidual {
+                max_residual,
+                dead_zone,
+            } => {
+                positive("action.mpc_residual.max_residual", max_residual)?;
+                if !(dead_zone.is_finite() && (0.0..max_residual).contains(&dead_zone)) {
+                    return Err(invalid(
+                        "action.mpc_residual.dead_zone",
+                        format!("must be in [0, max_residual = {max_residual}), got {dead_zone}"),
+                    ));
+                }
+                Ok(())
             }
             Self::SpeedLoop {
                 max_change,
