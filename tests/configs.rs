@@ -260,7 +260,11 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_their_trials() {
             "tuning/t68-t51-actor-average.toml",
             100_000,
         ),
-        ("tuned-round25.toml", "tuning/t95-t94-dead-zone.toml", 100_000),
+        (
+            "tuned-round25.toml",
+            "tuning/t95-t94-dead-zone.toml",
+            100_000,
+        ),
     ] {
         let (tuned, trial) = (load(tuned), load(trial));
         assert_eq!(tuned.steps, steps);

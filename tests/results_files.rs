@@ -97,12 +97,12 @@ fn training_curves_csv_holds_every_episode_of_the_tuned_rows_five_runs() {
     }
     assert_eq!(
         last.keys().collect::<Vec<_>>(),
-        ["seed301", "seed302", "seed303", "seed304", "seed305"]
+        ["seed2501", "seed2502", "seed2503", "seed2504", "seed2505"]
     );
-    // Each run's log ends with its last finished episode, within one episode of 150,000 steps
-    // (configs/tuned.toml).
+    // Each run's log ends with its last finished episode, within one episode of 100,000
+    // decisions (configs/tuned-round25.toml; an episode is about 230 decisions).
     for &(step, _) in last.values() {
-        assert!(step <= 150_000 && step > 148_000, "{step}");
+        assert!(step <= 100_000 && step > 99_000, "{step}");
     }
 }
 

@@ -1,6 +1,8 @@
-//! A cheap regression test of the learner on the lane-change task (issue 27): 24,000 steps of the
-//! tuned config (`configs/tuned.toml`) on a fixed seed must teach the greedy policy the speed
-//! term. On the empty road from 12.89 m/s, the untrained policy (its action is the change of
+//! A cheap regression test of the learner on the lane-change task (issue 27): 24,000 steps of
+//! round 2's tuned config (`configs/tuned.toml`, the default row's until session 30) on a fixed
+//! seed must teach the greedy policy the speed term. Round 25's config, the default row's since,
+//! drives on the MPC, which holds the set speed from the first step, so it has no speed term to
+//! learn and is not the learner this test pins. On the empty road from 12.89 m/s, the untrained policy (its action is the change of
 //! acceleration, about 0 at initialisation) stays near 12.89 m/s, 1 m/s below the set speed for
 //! the whole road; a policy that has learned the speed term closes most of that gap.
 

@@ -55,7 +55,7 @@ struct Args {
     /// PASAC rows, comma separated: `NAME=GLOB` (a row named NAME, `pasac` or `pasac-<suffix>`,
     /// one checkpoint per training seed) or a plain path or glob (the `pasac` row). Default:
     /// every row of `lanechange_eval::rows::DEFAULT_ROWS` whose checkpoints exist (`pasac` from
-    /// checkpoints/seed*/final.pasac, `pasac-tuned` from checkpoints/tuned-r2/seed*/selected.pasac).
+    /// checkpoints/seed*/final.pasac, `pasac-tuned` from checkpoints/tuned-r25/seed*/final.pasac).
     #[arg(long, value_delimiter = ',')]
     checkpoint: Vec<String>,
     /// Output directory (default `results/` for the embedded backend, `results/sumo/` for SUMO).

@@ -79,7 +79,7 @@ impl FromStr for ControllerKind {
 /// A row of the tables: which controller runs, under the row's name. TLACC, ACC and the
 /// rule-based baseline have one row each, named as their kind (`tlacc`, `acc`, `rule`); PASAC
 /// has one row per set of checkpoints, named `pasac` (Table 2's, `checkpoints/seed*/`) or
-/// `pasac-<suffix>` (`pasac-tuned`: `checkpoints/tuned-r2/seed*/`). It serialises as its name, so
+/// `pasac-<suffix>` (`pasac-tuned`: `checkpoints/tuned-r25/seed*/`). It serialises as its name, so
 /// the result files keep their layout. Rows order by kind (the tables' order), then by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ControllerId {

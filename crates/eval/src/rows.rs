@@ -18,11 +18,12 @@ pub struct PasacRow {
 
 /// The default rows, relative to the directory `root` (the repository): `pasac` from
 /// `checkpoints/seed*/final.pasac` (Table 2's runs) and `pasac-tuned` from
-/// `checkpoints/tuned-r2/seed*/selected.pasac` (issue 27's second round, one checkpoint per seed
-/// chosen on validation traffic by `scripts/select_checkpoints.py`).
+/// `checkpoints/tuned-r25/seed*/final.pasac` (issue 27's round 25: the learner correcting the
+/// MPC's acceleration, the final checkpoints of seeds 2501-2505; round 2's row, the default
+/// before it, is `pasac-tuned-r2=checkpoints/tuned-r2/seed*/selected.pasac`).
 pub const DEFAULT_ROWS: [(&str, &str); 2] = [
     ("pasac", "checkpoints/seed*/final.pasac"),
-    ("pasac-tuned", "checkpoints/tuned-r2/seed*/selected.pasac"),
+    ("pasac-tuned", "checkpoints/tuned-r25/seed*/final.pasac"),
 ];
 
 /// The default rows ([`DEFAULT_ROWS`]) under `root` (`""`: the current directory, paths kept
@@ -150,11 +151,11 @@ mod tests {
     fn rows_are_named_grouped_and_checked() {
         let root = std::env::temp_dir().join(format!("lanechange-rows-{}", std::process::id()));
         let dir = root.join("checkpoints");
-        for s in ["seed1", "seed2", "tuned-r2/seed1"] {
+        for s in ["seed1", "seed2", "tuned-r2/seed1", "tuned-r25/seed2501"] {
             std::fs::create_dir_all(dir.join(s)).unwrap();
             std::fs::write(dir.join(s).join("final.pasac"), b"x").unwrap();
         }
-        // The tuned row is each seed's chosen checkpoint, not its final one.
+        // Round 2's chosen checkpoint is no longer a default row's.
         std::fs::write(dir.join("tuned-r2/seed1/selected.pasac"), b"x").unwrap();
         let d = dir.display();
         let rows = parse_rows(&[
@@ -183,7 +184,7 @@ mod tests {
         assert_eq!(names, ["pasac", "pasac-tuned"]);
         assert_eq!(
             defaults[1].checkpoints,
-            [dir.join("tuned-r2/seed1/selected.pasac")]
+            [dir.join("tuned-r25/seed2501/final.pasac")]
         );
         std::fs::remove_dir_all(&root).unwrap();
     }

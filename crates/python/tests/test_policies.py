@@ -67,8 +67,9 @@ def test_pasac_from_python_gives_compares_episodes(table3, root, density):
 
 @pytest.mark.parametrize("density", [0.11, 0.05, 0.2])
 def test_tuned_pasac_from_python_gives_compares_episodes(table3, root, density):
-    # The tuned row is fed as it was trained: the centred observation, the acceleration's
-    # change as the action and the 3 s hold, all from its train_config.json.
+    # The tuned row is fed as it was trained: the centred observation, the action as a
+    # correction of the MPC, a decision every 3 steps and the 6 s hold, all from its
+    # train_config.json.
     env_cfg, episodes = table3
     # The row's first checkpoint, as compare evaluated it.
     ckpt = min(e["checkpoint"] for e in episodes if e["controller"] == "pasac-tuned")
