@@ -1,6 +1,6 @@
 //! Training PASAC on the lane-change environment (Algorithm 1 with Table 2's hyperparameters):
-//! the config, the environment as the learner sees it, and (in the private modules `run` and `resume`, re-exported here) the loop,
-//! its CSV log, its checkpoints and its training states.
+//! the config, the environment as the learner sees it, and (in the private modules `run` and
+//! `resume`, re-exported here) the loop, its CSV log, its checkpoints and its training states.
 
 mod reading;
 mod resume;
