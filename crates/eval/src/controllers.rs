@@ -240,6 +240,37 @@ impl AccController {
     }
 }
 
+impl AccController {
+    /// One step that solves the MPC at `obs`: the plan's inputs, the first bounded as
+    /// [`Controller::act`] bounds it (so the first is `act`'s command), or the fallback alone when
+    /// the solver fails.
+    pub(crate) fn plan(&mut self, obs: &Observation) -> Result<Vec<f64>> {
+        let (mut current, _) = obs.mpc_states(&self.reward);
+        current.v_p = self.leader.estimate(obs);
+        let u0_max = first_input_max(self.bound, obs, self.dt);
+        match self.mpc.solve_bounded(&current, u0_max) {
+            Ok(plan) => Ok(plan.u),
+            Err(e @ MpcError::NonFiniteState { .. }) => Err(e.into()),
+            Err(e) => {
+                Ok(vec![e.fallback_accel().unwrap_or_else(|| {
+                    fallback_accel(&current, self.mpc.config())
+                })])
+            }
+        }
+    }
+
+    /// One step that follows an earlier plan's input `planned` without solving: the leader
+    /// filter reads `obs` as at every step, and the input is bounded as a first input is.
+    pub(crate) fn follow(&mut self, obs: &Observation, planned: f64) -> f64 {
+        self.leader.estimate(obs);
+        let cfg = self.mpc.config();
+        match first_input_max(self.bound, obs, self.dt) {
+            Some(max) => planned.min(max.clamp(cfg.a_min, cfg.a_max)),
+            None => planned,
+        }
+    }
+}
+
 impl Controller for AccController {
     fn kind(&self) -> ControllerKind {
         ControllerKind::Acc

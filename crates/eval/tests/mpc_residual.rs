@@ -13,6 +13,7 @@ use pasac::{Agent, Device, Environment, HybridAction, PasacConfig};
 const RESIDUAL: ActionReading = ActionReading::MpcResidual {
     max_residual: 0.5,
     dead_zone: 0.0,
+    solve_every: 1,
 };
 
 /// The learner's environment under the reading with the action `u` and no change request
@@ -127,6 +128,7 @@ fn the_dead_zone_shrinks_the_output_toward_zero() {
     let zoned = ActionReading::MpcResidual {
         max_residual: 0.5,
         dead_zone: 0.25,
+        solve_every: 1,
     };
     let mut decoder = ActionDecoder::new(zoned, &env);
     for (u, correction) in [

@@ -83,6 +83,14 @@ pub enum ActionReading {
     /// never exactly 0, so without the zone its small bias holds the speed off the set point
     /// for the whole road. In TOML: `action = { mpc_residual = { max_residual = 0.5, dead_zone
     /// = 0.25 } }`.
+    ///
+    /// With `solve_every = k > 1` the MPC is solved only every `k` steps of the episode and its
+    /// plan's inputs are followed open loop in between (each bounded by the step's speed cap as
+    /// a first input is), as a plant-side MPC running at a slower rate than the loop; a lane
+    /// change or a new leader (the gap off its one-step prediction by more than 1 m) re-solves
+    /// at once. At `k` equal to the learner's `decision_steps` it solves once a decision, a
+    /// `k`-th of the cost. In TOML: `action = { mpc_residual = { max_residual = 0.35, dead_zone
+    /// = 0.25, solve_every = 3 } }`.
     MpcResidual {
         /// The bound of the learner's output, m/s² (> 0).
         max_residual: f64,
@@ -90,11 +98,22 @@ pub enum ActionReading {
         /// output is the correction).
         #[serde(default, skip_serializing_if = "is_zero")]
         dead_zone: f64,
+        /// Steps per MPC solve, its plan followed in between (>= 1; 1, the default: every step).
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        solve_every: u32,
     },
 }
 
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
+}
+
+fn one() -> u32 {
+    1
+}
+
+fn is_one(x: &u32) -> bool {
+    *x == 1
 }
 
 impl ActionReading {
@@ -224,8 +243,15 @@ impl ActionReading {
             Self::MpcResidual {
                 max_residual,
                 dead_zone,
+                solve_every,
             } => {
                 positive("action.mpc_residual.max_residual", max_residual)?;
+                if solve_every == 0 {
+                    return Err(invalid(
+                        "action.mpc_residual.solve_every",
+                        "must be at least 1 (steps per MPC solve), got 0",
+                    ));
+                }
                 if !(dead_zone.is_finite() && (0.0..max_residual).contains(&dead_zone)) {
                     return Err(invalid(
                         "action.mpc_residual.dead_zone",
@@ -286,6 +312,48 @@ pub struct ActionDecoder {
     reading: ActionReading,
     env: EnvConfig,
     mpc: Option<AccController>,
+    plan: PlanFollower,
+}
+
+/// Where the decoder stands in the MPC's last plan ([`ActionReading::MpcResidual`]'s
+/// `solve_every`).
+#[derive(Debug, Clone, Default)]
+struct PlanFollower {
+    /// The last solve's inputs, from the step it was solved at.
+    inputs: Vec<f64>,
+    /// Steps since that solve.
+    since: usize,
+    /// The observation's other lane, leader gap, leader speed and ego speed at the last step.
+    last: Option<(Option<usize>, f64, f64, f64)>,
+}
+
+impl PlanFollower {
+    /// A gap further than this from the one predicted from the last step means a new leader, m
+    /// (the leader filter's test).
+    const JUMP_M: f64 = 1.0;
+
+    /// The planned input for this step when the plan still holds at `obs` under `every`
+    /// steps per solve, or `None` when it is time to solve. Reads `obs` as this step's.
+    fn next(&mut self, obs: &Observation, every: u32, dt: f64) -> Option<f64> {
+        let last = self
+            .last
+            .replace((obs.target_lane, obs.d_p, obs.v_p, obs.v_ego));
+        self.since += 1;
+        let same_scene = last.is_some_and(|(lane, d, v_p, v_e)| {
+            lane == obs.target_lane && (obs.d_p - (d + (v_p - v_e) * dt)).abs() <= Self::JUMP_M
+        });
+        if same_scene && self.since < every as usize {
+            self.inputs.get(self.since).copied()
+        } else {
+            None
+        }
+    }
+
+    /// Keeps the inputs of a solve made at this step.
+    fn solved(&mut self, inputs: Vec<f64>) {
+        self.inputs = inputs;
+        self.since = 0;
+    }
 }
 
 impl ActionDecoder {
@@ -295,6 +363,7 @@ impl ActionDecoder {
             reading,
             env: *env,
             mpc: None,
+            plan: PlanFollower::default(),
         }
     }
 
@@ -303,24 +372,38 @@ impl ActionDecoder {
         self.reading
     }
 
-    /// Forgets the episode (the MPC's leader-speed filter).
+    /// Forgets the episode (the MPC's leader-speed filter and its plan).
     pub fn reset(&mut self) {
         if let Some(mpc) = &mut self.mpc {
             mpc.reset();
         }
+        self.plan = PlanFollower::default();
     }
 
     /// The MPC's command at `obs` under [`ActionReading::MpcResidual`] (0 under the others).
     /// Each call is one step of the MPC's episode: its leader filter reads `obs`.
     fn base(&mut self, obs: &Observation) -> Result<f64> {
-        if !self.reading.is_stateful() {
+        let ActionReading::MpcResidual { solve_every, .. } = self.reading else {
             return Ok(0.0);
-        }
+        };
         let mpc = match &mut self.mpc {
             Some(mpc) => mpc,
             None => self.mpc.insert(AccController::new(&self.env)?),
         };
-        Ok(mpc.act(obs)?.accel)
+        if solve_every <= 1 {
+            return Ok(mpc.act(obs)?.accel);
+        }
+        match self.plan.next(obs, solve_every, self.env.sim.dt) {
+            Some(planned) => Ok(mpc.follow(obs, planned)),
+            None => {
+                let inputs = mpc.plan(obs)?;
+                let first = *inputs
+                    .first()
+                    .ok_or_else(|| invalid("mpc", "the MPC returned an empty plan"))?;
+                self.plan.solved(inputs);
+                Ok(first)
+            }
+        }
     }
 
     /// The acceleration commanded for the learner's action `u` at `obs`, m/s²: one step.
@@ -335,5 +418,152 @@ impl ActionDecoder {
     pub fn action_for(&mut self, accel: f64, obs: &Observation) -> Result<f64> {
         let base = self.base(obs)?;
         Ok(self.reading.invert(accel, obs, &self.env, base))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::{Action, LaneChangeEnv};
+    use crate::probe::{empty_road, free_road_observation};
+
+    fn every(k: u32) -> ActionReading {
+        ActionReading::MpcResidual {
+            max_residual: 0.35,
+            dead_zone: 0.0,
+            solve_every: k,
+        }
+    }
+
+    /// The empty road from 2 m/s below the set speed, where the MPC's plan ramps up under its
+    /// jerk bound, so that its inputs differ from step to step.
+    fn ramp_env() -> (EnvConfig, LaneChangeEnv) {
+        let env = empty_road(&EnvConfig::default(), 11.89);
+        (env, LaneChangeEnv::new(env, 1).unwrap())
+    }
+
+    #[test]
+    fn between_solves_the_plans_own_inputs_are_followed_and_every_kth_step_solves_afresh() {
+        let (env, mut road) = ramp_env();
+        let mut decoder = ActionDecoder::new(every(3), &env);
+        // The reference MPC is stepped at every step, so that its leader filter has read the
+        // same observations as the decoder's when it solves.
+        let mut reference = AccController::new(&env).unwrap();
+        let mut plan = Vec::new();
+        let mut obs = road.reset(1).unwrap();
+        for step in 0..9 {
+            let a = decoder.accel(0.0, &obs).unwrap();
+            let expected = if step % 3 == 0 {
+                plan = reference.plan(&obs).unwrap();
+                plan[0]
+            } else {
+                reference.act(&obs).unwrap();
+                plan[step % 3]
+            };
+            assert_eq!(a, expected, "step {step}");
+            obs = road
+                .step(Action {
+                    accel: a,
+                    change_lane: false,
+                })
+                .unwrap()
+                .obs;
+        }
+        // The ramp is not flat, so following the plan is not the same as holding its first input.
+        assert!(
+            plan[1] != plan[0] && plan[2] != plan[1],
+            "plan {:?}",
+            &plan[..3]
+        );
+    }
+
+    #[test]
+    fn solving_at_every_step_commands_the_acc_rows_own_acceleration() {
+        let (env, mut road) = ramp_env();
+        let mut decoder = ActionDecoder::new(every(1), &env);
+        let mut acc = AccController::new(&env).unwrap();
+        let mut obs = road.reset(1).unwrap();
+        for step in 0..9 {
+            let a = decoder.accel(0.0, &obs).unwrap();
+            assert_eq!(a, acc.act(&obs).unwrap().accel, "step {step}");
+            obs = road
+                .step(Action {
+                    accel: a,
+                    change_lane: false,
+                })
+                .unwrap()
+                .obs;
+        }
+    }
+
+    #[test]
+    fn a_new_leader_within_a_plan_is_solved_for_at_once() {
+        let env = EnvConfig::default();
+        let free = free_road_observation(&env, 13.89, 0.0).unwrap();
+        let mut decoder = ActionDecoder::new(every(3), &env);
+        // At the set speed on the free road the MPC holds it (to the solver's tolerance).
+        assert!(decoder.accel(0.0, &free).unwrap().abs() < 1e-6);
+        // A slow car cuts in 15 m ahead: the plan made for the free road would hold the speed.
+        let mut cut_in = free;
+        cut_in.d_p = 15.0;
+        cut_in.v_p = 10.0;
+        let fresh = AccController::new(&env)
+            .unwrap()
+            .act(&cut_in)
+            .unwrap()
+            .accel;
+        // Its first input brakes as hard as the jerk bound allows from a = 0.
+        assert!(fresh < -0.2, "the MPC brakes for the cut-in: {fresh}");
+        assert_eq!(decoder.accel(0.0, &cut_in).unwrap(), fresh);
+    }
+
+    #[test]
+    fn a_lane_change_within_a_plan_is_solved_for_at_once() {
+        let env = EnvConfig::default();
+        let mut before = free_road_observation(&env, 13.89, 0.0).unwrap();
+        before.d_p = 40.0;
+        before.v_p = 13.89;
+        let mut decoder = ActionDecoder::new(every(3), &env);
+        let mut reference = AccController::new(&env).unwrap();
+        assert_eq!(
+            decoder.accel(0.0, &before).unwrap(),
+            reference.act(&before).unwrap().accel
+        );
+        // The same gap ahead (so only the lane tells), in the other lane.
+        let mut after = before;
+        after.target_lane = before.target_lane.map(|l| 1 - l).or(Some(0));
+        after.v_p = 12.0;
+        let solved = reference.act(&after).unwrap().accel;
+        assert_eq!(decoder.accel(0.0, &after).unwrap(), solved);
+        // In the same lane the plan would have been followed, commanding something else.
+        let mut same_lane = after;
+        same_lane.target_lane = before.target_lane;
+        let mut follower = ActionDecoder::new(every(3), &env);
+        follower.accel(0.0, &before).unwrap();
+        assert_ne!(follower.accel(0.0, &same_lane).unwrap(), solved);
+    }
+
+    #[test]
+    fn solve_every_is_one_when_absent_and_zero_is_refused_by_name() {
+        let old: ActionReading =
+            toml::from_str::<toml::Table>("action = { mpc_residual = { max_residual = 0.35 } }")
+                .unwrap()["action"]
+                .clone()
+                .try_into()
+                .unwrap();
+        assert_eq!(old, every(1));
+        // Checkpoints written before the field keep their train_config.json byte for byte.
+        assert!(
+            !serde_json::to_string(&every(1))
+                .unwrap()
+                .contains("solve_every")
+        );
+        assert!(
+            serde_json::to_string(&every(3))
+                .unwrap()
+                .contains("\"solve_every\":3")
+        );
+        let err = every(0).validate(0.1).unwrap_err().to_string();
+        assert!(err.contains("action.mpc_residual.solve_every"), "{err}");
     }
 }
