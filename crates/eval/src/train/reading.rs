@@ -90,7 +90,12 @@ pub enum ActionReading {
     /// change or a new leader (the gap off its one-step prediction by more than 1 m) re-solves
     /// at once. At `k` equal to the learner's `decision_steps` it solves once a decision, a
     /// `k`-th of the cost. In TOML: `action = { mpc_residual = { max_residual = 0.35, dead_zone
-    /// = 0.25, solve_every = 3 } }`.
+    /// = 0.25, solve_every = 3 } }`. Under the default MPC settings it drives worse than the
+    /// MPC solved every step, so it is not a default (round 26): the MPC's plan past its first
+    /// input is not the trajectory it would drive (releasing the brakes behind a leader that
+    /// pulls away, the first input rises by the jerk bound and the rest of the plan stays at
+    /// it), and on 20 traffic seeds with `u = 0` the episodes scored -4228 in all against the
+    /// ACC row's -3351.
     MpcResidual {
         /// The bound of the learner's output, m/s² (> 0).
         max_residual: f64,
