@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""A config's validation episodes split by how many lane changes each made (issue 27, round 26).
+
+For each flow's folder of 200-episode validation CSVs (results/tuning/v200, v200-d0.05,
+v200-d0.20, written by scripts/revalidate.py), pools the config's runs (one CSV per tuning seed)
+and prints the share of episodes with 0, 1, 2, 3 and 4+ changes beside TLACC's on the same
+episodes, the mean changes an episode, and the config's mean reward minus TLACC's on the same
+episode, by the config's count.
+
+    python3 scripts/changes_split.py t95-t94-dead-zone
+"""
+import argparse
+import collections
+import csv
+import glob
+import os
+
+FLOWS = [("0.11", "v200"), ("0.05", "v200-d0.05"), ("0.20", "v200-d0.20")]
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config", help="the config's name, as in its CSVs' <config>__seed<S>__100k.csv")
+    ap.add_argument("--root", default="results/tuning", help="where the v200* folders are")
+    args = ap.parse_args()
+    for flow, folder in FLOWS:
+        d = os.path.join(args.root, folder)
+        runs = sorted(glob.glob(os.path.join(d, f"{args.config}__seed*__100k.csv")))
+        if not runs:
+            print(f"{flow} veh/s: no runs of {args.config} in {d}")
+            continue
+        tlacc = {r["seed"]: r for r in read(os.path.join(d, "tlacc.csv"))}
+        share = collections.Counter()
+        diff = collections.defaultdict(list)
+        changes = 0
+        n = 0
+        for run in runs:
+            for r in read(run):
+                k = int(r["lane_changes"])
+                changes += k
+                n += 1
+                share[min(k, 4)] += 1
+                diff[min(k, 4)].append(float(r["total_reward"]) - float(tlacc[r["seed"]]["total_reward"]))
+        t_share = collections.Counter(min(int(r["lane_changes"]), 4) for r in tlacc.values())
+        t_changes = sum(int(r["lane_changes"]) for r in tlacc.values()) / len(tlacc)
+        print(f"{flow} veh/s, {len(runs)} runs x {n // len(runs)} episodes: "
+              f"{changes / n:.2f} changes an episode (TLACC {t_changes:.2f})")
+        print("  changes  share  TLACC's share  reward - TLACC's (same episode)")
+        for k in range(5):
+            label = "4+" if k == 4 else str(k)
+            mean = sum(diff[k]) / len(diff[k]) if diff[k] else float("nan")
+            print(f"  {label:>7}  {share[k] / n:5.3f}  {t_share[k] / len(tlacc):13.3f}  {mean:+.2f}")
+
+
+if __name__ == "__main__":
+    main()
