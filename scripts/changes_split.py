@@ -5,7 +5,8 @@ For each flow's folder of 200-episode validation CSVs (results/tuning/v200, v200
 v200-d0.20, written by scripts/revalidate.py), pools the config's runs (one CSV per tuning seed)
 and prints the share of episodes with 0, 1, 2, 3 and 4+ changes beside TLACC's on the same
 episodes, the mean changes an episode, and the config's mean reward minus TLACC's on the same
-episode, by the config's count.
+episode, by the config's count, then by who changed lanes at all (it, TLACC, both, neither):
+the share of episodes, the mean difference there, and its part of the mean difference.
 
     python3 scripts/changes_split.py t95-t94-dead-zone
 """
@@ -46,6 +47,12 @@ def main():
                 n += 1
                 share[min(k, 4)] += 1
                 diff[min(k, 4)].append(float(r["total_reward"]) - float(tlacc[r["seed"]]["total_reward"]))
+        cross = collections.defaultdict(list)
+        for run in runs:
+            for r in read(run):
+                t = tlacc[r["seed"]]
+                key = (int(r["lane_changes"]) > 0, int(t["lane_changes"]) > 0)
+                cross[key].append(float(r["total_reward"]) - float(t["total_reward"]))
         t_share = collections.Counter(min(int(r["lane_changes"]), 4) for r in tlacc.values())
         t_changes = sum(int(r["lane_changes"]) for r in tlacc.values()) / len(tlacc)
         print(f"{flow} veh/s, {len(runs)} runs x {n // len(runs)} episodes: "
@@ -55,6 +62,12 @@ def main():
             label = "4+" if k == 4 else str(k)
             mean = sum(diff[k]) / len(diff[k]) if diff[k] else float("nan")
             print(f"  {label:>7}  {share[k] / n:5.3f}  {t_share[k] / len(tlacc):13.3f}  {mean:+.2f}")
+        print("  who changed lanes      share  reward - TLACC's  its sum an episode")
+        for key, name in [((True, False), "it alone"), ((False, True), "TLACC alone"),
+                          ((True, True), "both"), ((False, False), "neither")]:
+            v = cross[key]
+            mean = sum(v) / len(v) if v else float("nan")
+            print(f"  {name:<20}  {len(v) / n:5.3f}  {mean:+16.2f}  {sum(v) / n:+18.2f}")
 
 
 if __name__ == "__main__":
