@@ -109,7 +109,12 @@ fn trained_config(checkpoint: &Path) -> Option<Result<TrainConfig, String>> {
 /// `train_config.json` beside its checkpoints; without one there is nothing to compare.
 fn warn_if_trained_otherwise(checkpoint: &Path, env: &EnvConfig) {
     // The observation reading is the learner's own: the policy is fed as it was trained.
-    let differs = |trained: &EnvConfig| EnvConfig { obs: env.obs, ..*trained } != *env;
+    let differs = |trained: &EnvConfig| {
+        EnvConfig {
+            obs: env.obs,
+            ..*trained
+        } != *env
+    };
     match trained_config(checkpoint) {
         Some(Ok(cfg)) if differs(&cfg.env) && cfg.env.safety == env.safety => eprintln!(
             "note: {} was trained under another environment than it is evaluated in (its \
