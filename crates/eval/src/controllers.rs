@@ -238,9 +238,7 @@ impl AccController {
             dt: env.sim.dt,
         })
     }
-}
 
-impl AccController {
     /// One step that solves the MPC at `obs`: the plan's inputs, the first bounded as
     /// [`Controller::act`] bounds it (so the first is `act`'s command), or the fallback alone when
     /// the solver fails.

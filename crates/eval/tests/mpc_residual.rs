@@ -231,3 +231,48 @@ fn the_sweep_reports_each_speeds_own_greedy_action_for_a_held_decision() {
     assert_eq!(both[1].greedy_accel, alone[0].greedy_accel);
     assert_ne!(both[0].greedy_accel, both[1].greedy_accel);
 }
+
+/// Why `solve_every` is not a default (round 26): with `u = 0` and no change request on the
+/// traffic seeds 0-19 at 0.11 veh/s, the MPC solved every third step with its plan followed in
+/// between scores -4228 in all against the ACC row's -3351 (printed with `--nocapture`), seed
+/// 7 -437 against -131: after braking for a cut-in, each solve raises its first input by the
+/// jerk bound and leaves the rest of its plan there, so following the plan releases the brakes
+/// at a third of the rate. Should the MPC's plans become drivable, this fails and the field's
+/// documentation has to change with it.
+#[test]
+fn regression_the_plan_followed_between_solves_drives_worse_than_solving_every_step() {
+    let env = EnvConfig::default();
+    let every3 = ActionReading::MpcResidual {
+        max_residual: 0.5,
+        dead_zone: 0.0,
+        solve_every: 3,
+    };
+    let episode = |reading: ActionReading, seed: u64| -> f64 {
+        let mut learner = PasacEnv::new(LaneChangeEnv::new(env, seed).unwrap(), true)
+            .with_action_reading(reading);
+        let mut obs = vec![0.0; OBS_DIM];
+        learner.reset(Some(seed), &mut obs).unwrap();
+        let action = HybridAction::zeros(&learner_action_space(&env, &reading).unwrap());
+        let mut total = 0.0;
+        loop {
+            let out = learner.step(&action, &mut obs).unwrap();
+            total += f64::from(out.reward);
+            if out.terminated || out.truncated {
+                return total;
+            }
+        }
+    };
+    let (mut every_step, mut every_third) = (0.0, 0.0);
+    for seed in 0..20 {
+        let (a, b) = (episode(RESIDUAL, seed), episode(every3, seed));
+        eprintln!("seed {seed}: every step {a:.2}, every third step {b:.2}");
+        every_step += a;
+        every_third += b;
+    }
+    eprintln!("in all: every step {every_step:.2}, every third step {every_third:.2}");
+    assert!(
+        every_third < every_step - 0.1 * every_step.abs(),
+        "{every_third} against {every_step}"
+    );
+    assert!(episode(every3, 7) < episode(RESIDUAL, 7) - 100.0);
+}

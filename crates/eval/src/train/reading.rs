@@ -95,7 +95,7 @@ pub enum ActionReading {
     /// input is not the trajectory it would drive (releasing the brakes behind a leader that
     /// pulls away, the first input rises by the jerk bound and the rest of the plan stays at
     /// it), and on 20 traffic seeds with `u = 0` the episodes scored -4228 in all against the
-    /// ACC row's -3351.
+    /// ACC row's -3351 (`crates/eval/tests/mpc_residual.rs`, its regression test).
     MpcResidual {
         /// The bound of the learner's output, m/s² (> 0).
         max_residual: f64,
