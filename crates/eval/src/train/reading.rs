@@ -440,40 +440,44 @@ mod tests {
         }
     }
 
-    /// The empty road from 2 m/s below the set speed, where the MPC's plan ramps up under its
-    /// jerk bound, so that its inputs differ from step to step.
-    fn ramp_env() -> (EnvConfig, LaneChangeEnv) {
+    /// Drives the decoder of `reading` with `u = 0` for nine steps on the empty road from 2 m/s
+    /// below the set speed, where the MPC's plan ramps up under its jerk bound (so that its
+    /// inputs differ from step to step), asserting at each step that it commands `expected(step,
+    /// obs)`. `expected` gets a fresh ACC controller to step as it needs.
+    fn drive_ramp(
+        reading: ActionReading,
+        mut expected: impl FnMut(usize, &Observation, &mut AccController) -> f64,
+    ) {
         let env = empty_road(&EnvConfig::default(), 11.89);
-        (env, LaneChangeEnv::new(env, 1).unwrap())
+        let mut road = LaneChangeEnv::new(env, 1).unwrap();
+        let mut decoder = ActionDecoder::new(reading, &env);
+        let mut reference = AccController::new(&env).unwrap();
+        let mut obs = road.reset(1).unwrap();
+        for step in 0..9 {
+            let a = decoder.accel(0.0, &obs).unwrap();
+            assert_eq!(a, expected(step, &obs, &mut reference), "step {step}");
+            let action = Action {
+                accel: a,
+                change_lane: false,
+            };
+            obs = road.step(action).unwrap().obs;
+        }
     }
 
     #[test]
     fn between_solves_the_plans_own_inputs_are_followed_and_every_kth_step_solves_afresh() {
-        let (env, mut road) = ramp_env();
-        let mut decoder = ActionDecoder::new(every(3), &env);
         // The reference MPC is stepped at every step, so that its leader filter has read the
         // same observations as the decoder's when it solves.
-        let mut reference = AccController::new(&env).unwrap();
         let mut plan = Vec::new();
-        let mut obs = road.reset(1).unwrap();
-        for step in 0..9 {
-            let a = decoder.accel(0.0, &obs).unwrap();
-            let expected = if step % 3 == 0 {
-                plan = reference.plan(&obs).unwrap();
+        drive_ramp(every(3), |step, obs, reference| {
+            if step % 3 == 0 {
+                plan = reference.plan(obs).unwrap();
                 plan[0]
             } else {
-                reference.act(&obs).unwrap();
+                reference.act(obs).unwrap();
                 plan[step % 3]
-            };
-            assert_eq!(a, expected, "step {step}");
-            obs = road
-                .step(Action {
-                    accel: a,
-                    change_lane: false,
-                })
-                .unwrap()
-                .obs;
-        }
+            }
+        });
         // The ramp is not flat, so following the plan is not the same as holding its first input.
         assert!(
             plan[1] != plan[0] && plan[2] != plan[1],
@@ -484,21 +488,7 @@ mod tests {
 
     #[test]
     fn solving_at_every_step_commands_the_acc_rows_own_acceleration() {
-        let (env, mut road) = ramp_env();
-        let mut decoder = ActionDecoder::new(every(1), &env);
-        let mut acc = AccController::new(&env).unwrap();
-        let mut obs = road.reset(1).unwrap();
-        for step in 0..9 {
-            let a = decoder.accel(0.0, &obs).unwrap();
-            assert_eq!(a, acc.act(&obs).unwrap().accel, "step {step}");
-            obs = road
-                .step(Action {
-                    accel: a,
-                    change_lane: false,
-                })
-                .unwrap()
-                .obs;
-        }
+        drive_ramp(every(1), |_, obs, acc| acc.act(obs).unwrap().accel);
     }
 
     #[test]
