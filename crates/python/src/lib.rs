@@ -36,6 +36,7 @@ fn _lanechange(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::VecCore>()?;
     m.add_class::<policy::TlaccCore>()?;
     m.add_class::<policy::PasacCore>()?;
+    m.add_class::<policy::EnsembleCore>()?;
     m.add_class::<hybrid::PlatformCore>()?;
     m.add_class::<hybrid::HardMoveCore>()?;
     m.add_function(wrap_pyfunction!(config::env_config_json, m)?)?;

@@ -1,10 +1,11 @@
 //! The controllers from Python: TLACC (one controller per row of a batch, since it remembers its
-//! last lane change) and PASAC (stateless, deterministic). Both read the float64 state vector of
-//! `info["state"]` and return the hybrid action.
+//! last lane change), PASAC (deterministic) and an ensemble of PASAC checkpoints. All read the
+//! float64 state vector of `info["state"]` and return the hybrid action.
 
 use std::path::Path;
 
 use lanechange_eval::controllers::{Controller, PasacController, TlaccController};
+use lanechange_eval::ensemble::{Combine, EnsembleController, EnsembleManifest};
 use lanechange_eval::env::{Action, EnvConfig, Observation};
 use lanechange_eval::train::TrainConfig;
 use numpy::ndarray::Array2;
@@ -165,22 +166,54 @@ pub struct PasacCore {
     learner_json: String,
 }
 
+/// A policy from checkpoint bytes and the `train_config.json` it was trained with (as JSON, ""
+/// without one) in the environment `cfg`, fed as `compare` feeds it
+/// ([`PasacController::load`]): with a learner config, its own observation reading, action
+/// reading, hold and steps per decision; without one, `cfg`'s observation reading.
+fn pasac_controller(
+    bytes: &[u8],
+    cfg: &EnvConfig,
+    learner_json: &str,
+) -> PyResult<PasacController> {
+    #[allow(deprecated)]
+    let device = pasac::Device::ndarray();
+    let agent = pasac::Agent::from_checkpoint_bytes(bytes, device).map_err(|e| to_py(e.into()))?;
+    let ctrl = PasacController::from_agent(agent, cfg).map_err(to_py)?;
+    if learner_json.is_empty() {
+        return Ok(ctrl);
+    }
+    let learner: TrainConfig = serde_json::from_str(learner_json)
+        .map_err(|e| value_error(format!("train_config.json: {e}")))?;
+    Ok(ctrl.with_learner(&learner))
+}
+
+/// The `train_config.json` beside the checkpoint at `path`, as JSON ("" without one).
+fn learner_json_beside(path: &Path) -> PyResult<String> {
+    match lanechange_eval::train::trained_config(path).map_err(to_py)? {
+        Some(l) => serde_json::to_string(&l).map_err(|e| value_error(e.to_string())),
+        None => Ok(String::new()),
+    }
+}
+
+fn read_bytes(path: &Path) -> PyResult<Vec<u8>> {
+    std::fs::read(path)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+}
+
+/// The error of `act_batch` on a policy that keeps state within an episode.
+fn stateful_batch_error() -> PyErr {
+    value_error(
+        "this policy holds after a lane change, holds each decision over several \
+         steps or corrects the MPC (train_config.json's change_hold_s, decision_steps, \
+         action = mpc_residual), so it keeps state per episode: act on each \
+         environment with its own policy, calling reset() at every episode start",
+    )
+}
+
 impl PasacCore {
     fn from_parts(bytes: Vec<u8>, json: &str, learner_json: &str) -> PyResult<Self> {
         let cfg = read_env_config(Some(json), None, None)?;
-        #[allow(deprecated)]
-        let device = pasac::Device::ndarray();
-        let agent =
-            pasac::Agent::from_checkpoint_bytes(&bytes, device).map_err(|e| to_py(e.into()))?;
-        let mut ctrl = PasacController::from_agent(agent, &cfg).map_err(to_py)?;
-        if !learner_json.is_empty() {
-            let learner: TrainConfig = serde_json::from_str(learner_json)
-                .map_err(|e| value_error(format!("train_config.json: {e}")))?;
-            // The environment config given here keeps its observation reading.
-            let mut learner = learner;
-            learner.env.obs = cfg.obs;
-            ctrl = ctrl.with_learner(&learner);
-        }
+        let ctrl = pasac_controller(&bytes, &cfg, learner_json)?;
         Ok(Self {
             ctrl,
             bytes,
@@ -196,13 +229,8 @@ impl PasacCore {
     /// `train_config.json` beside it says (its action reading and hold), if there is one.
     #[staticmethod]
     fn load(path: &str, config_json: &str) -> PyResult<Self> {
-        let bytes = std::fs::read(Path::new(path))
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{path}: {e}")))?;
-        let learner = lanechange_eval::train::trained_config(Path::new(path)).map_err(to_py)?;
-        let learner_json = match learner {
-            Some(l) => serde_json::to_string(&l).map_err(|e| value_error(e.to_string()))?,
-            None => String::new(),
-        };
+        let bytes = read_bytes(Path::new(path))?;
+        let learner_json = learner_json_beside(Path::new(path))?;
         Self::from_parts(bytes, config_json, &learner_json)
     }
 
@@ -242,12 +270,7 @@ impl PasacCore {
         states: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         if self.ctrl.is_stateful() {
-            return Err(value_error(
-                "this policy holds after a lane change, holds each decision over several \
-                 steps or corrects the MPC (train_config.json's change_hold_s, decision_steps, \
-                 action = mpc_residual), so it keeps state per episode: act on each \
-                 environment with its own policy, calling reset() at every episode start",
-            ));
+            return Err(stateful_batch_error());
         }
         let view = states.as_array();
         let obs = rows(&view)?;
@@ -265,6 +288,162 @@ impl PasacCore {
     /// The checkpoint's bytes.
     fn checkpoint_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
         PyBytes::new(py, &self.bytes)
+    }
+
+    /// The config as JSON.
+    #[getter]
+    fn config_json(&self) -> String {
+        self.json.clone()
+    }
+}
+
+/// Several PASAC checkpoints acting as one (the Rust side of `lanechange.EnsemblePolicy`): an
+/// ensemble manifest, as `compare --checkpoint NAME=FILE.toml` reads it
+/// ([`lanechange_eval::ensemble`]).
+#[pyclass(module = "lanechange._lanechange", name = "EnsembleCore")]
+pub struct EnsembleCore {
+    ctrl: EnsembleController,
+    /// Each member's checkpoint bytes and learner config (what pickling stores).
+    members: Vec<(Vec<u8>, String)>,
+    combine: Combine,
+    json: String,
+    stateful: bool,
+}
+
+impl EnsembleCore {
+    fn from_members(
+        members: Vec<(Vec<u8>, String)>,
+        cfg: &EnvConfig,
+        combine: Combine,
+    ) -> PyResult<Self> {
+        let ctrls = members
+            .iter()
+            .map(|(bytes, learner)| pasac_controller(bytes, cfg, learner))
+            .collect::<PyResult<Vec<_>>>()?;
+        let stateful = ctrls.iter().any(PasacController::is_stateful);
+        Ok(Self {
+            ctrl: EnsembleController::new(ctrls, combine).map_err(to_py)?,
+            members,
+            combine,
+            json: serde_json::to_string(cfg).map_err(|e| value_error(e.to_string()))?,
+            stateful,
+        })
+    }
+}
+
+fn combine_name(c: Combine) -> &'static str {
+    match c {
+        Combine::Median => "median",
+        Combine::Mean => "mean",
+    }
+}
+
+#[pymethods]
+impl EnsembleCore {
+    /// Loads the manifest at `path` and its members, each fed as the `train_config.json` beside
+    /// it says, in the environment `config_json` (without it, the first member's training
+    /// environment, or the default without a `train_config.json`).
+    #[staticmethod]
+    #[pyo3(signature = (path, config_json = None))]
+    fn load(path: &str, config_json: Option<&str>) -> PyResult<Self> {
+        let manifest = EnsembleManifest::read(Path::new(path)).map_err(to_py)?;
+        let members = manifest
+            .members
+            .iter()
+            .map(|m| Ok((read_bytes(m)?, learner_json_beside(m)?)))
+            .collect::<PyResult<Vec<_>>>()?;
+        let cfg = match config_json {
+            Some(j) => read_env_config(Some(j), None, None)?,
+            None => {
+                match lanechange_eval::train::trained_config(&manifest.members[0]).map_err(to_py)? {
+                    Some(learner) => {
+                        learner.env.validate().map_err(to_py)?;
+                        learner.env
+                    }
+                    None => read_env_config(None, None, None)?,
+                }
+            }
+        };
+        Self::from_members(members, &cfg, manifest.accel)
+    }
+
+    /// Rebuilds an ensemble from its members' `(checkpoint bytes, learner config JSON)`, the
+    /// environment config and `"median"` or `"mean"` (what pickling stores).
+    #[staticmethod]
+    fn from_parts(
+        members: Vec<(Vec<u8>, String)>,
+        config_json: &str,
+        combine: &str,
+    ) -> PyResult<Self> {
+        let cfg = read_env_config(Some(config_json), None, None)?;
+        let combine = match combine {
+            "median" => Combine::Median,
+            "mean" => Combine::Mean,
+            other => {
+                return Err(value_error(format!(
+                    "combine must be \"median\" or \"mean\", got {other:?}"
+                )));
+            }
+        };
+        Self::from_members(members, &cfg, combine)
+    }
+
+    /// Forgets the episode (every member's hold and decision in progress).
+    fn reset(&mut self) {
+        self.ctrl.reset();
+    }
+
+    /// The ensemble's deterministic action for one state vector.
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let obs = state_row(&state.as_array().to_vec(), None)?;
+        let a = self.ctrl.act(&obs).map_err(to_py)?;
+        single(py, a)
+    }
+
+    /// The ensemble's deterministic actions for a batch of state vectors (members that keep no
+    /// state within an episode only).
+    fn act_batch<'py>(
+        &mut self,
+        py: Python<'py>,
+        states: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        if self.stateful {
+            return Err(stateful_batch_error());
+        }
+        let view = states.as_array();
+        let obs = rows(&view)?;
+        let ctrl = &mut self.ctrl;
+        let acts = py
+            .detach(|| {
+                obs.iter()
+                    .map(|o| ctrl.act(o))
+                    .collect::<lanechange_eval::Result<Vec<_>>>()
+            })
+            .map_err(to_py)?;
+        batch(py, &acts)
+    }
+
+    /// Each member's `(checkpoint bytes, learner config JSON)`.
+    fn member_parts<'py>(&self, py: Python<'py>) -> Vec<(Bound<'py, PyBytes>, String)> {
+        self.members
+            .iter()
+            .map(|(b, l)| (PyBytes::new(py, b), l.clone()))
+            .collect()
+    }
+
+    /// The number of members.
+    fn __len__(&self) -> usize {
+        self.members.len()
+    }
+
+    /// How the members' accelerations are combined: `"median"` or `"mean"`.
+    #[getter]
+    fn combine(&self) -> &'static str {
+        combine_name(self.combine)
     }
 
     /// The config as JSON.

@@ -94,6 +94,18 @@ def test_unreadable_checkpoints(tmp_path):
     empty = tmp_path / "empty.pasac"
     empty.write_bytes(b"")
     raises_cleanly(lanechange.PasacPolicy.load, empty)
+    # Ensemble manifests: a missing member, no member, an unknown field or combination.
+    for i, text in enumerate([
+        'members = ["nowhere/final.pasac"]\n',
+        "members = []\n",
+        'members = ["a.pasac"]\nvote = "all"\n',
+        'members = ["a.pasac"]\naccel = "max"\n',
+        "not toml at all [",
+    ]):
+        manifest = tmp_path / f"bad{i}.toml"
+        manifest.write_text(text)
+        raises_cleanly(lanechange.PasacPolicy.load, manifest)
+    raises_cleanly(lanechange.EnsemblePolicy.load, tmp_path / "missing.toml")
 
 
 def test_bad_states_for_the_policies(root):

@@ -1,5 +1,6 @@
-"""Both controllers from Python reproduce `compare`'s per-episode results (results/results.json,
-the committed Table 3 run), and their batched forms agree with the single ones."""
+"""The controllers from Python reproduce `compare`'s per-episode results (results/results.json,
+the committed Table 3 run; results/ensemble-row/ for an ensemble's manifest), and their batched
+forms agree with the single ones."""
 
 from __future__ import annotations
 
@@ -88,6 +89,22 @@ def test_tuned_pasac_from_python_gives_compares_episodes(table3, root, density):
         policy.act_batch(np.stack([state, state]))
 
 
+def test_regression_a_config_given_to_load_does_not_replace_the_learners_observation(table3, root):
+    # PasacPolicy.load(path, config) used to feed the policy config's observation reading: a
+    # policy trained on the centred reading, loaded with the evaluation environment's config
+    # (the default reading), drove off the set speed. What only the learner sees comes from its
+    # train_config.json, as compare feeds it.
+    env_cfg, episodes = table3
+    ckpt = min(e["checkpoint"] for e in episodes if e["controller"] == "pasac-tuned")
+    rows = [
+        e for e in episodes
+        if e["controller"] == "pasac-tuned" and e["density"] == 0.11 and e["checkpoint"] == ckpt
+    ][:5]
+    assert env_cfg["obs"].get("reading", "scaled") != "centred"
+    env = lanechange.LaneChangeEnv(env_cfg, density=0.11)
+    check(rows, env, lanechange.PasacPolicy.load(root / ckpt, env_cfg))
+
+
 def test_a_policy_deciding_every_3_steps_gives_compares_episodes(root):
     # Round 3's row decides every 3 steps (decision_steps in its train_config.json): from
     # Python it holds each decision as compare did (results/tuned-round3/).
@@ -106,6 +123,56 @@ def test_a_policy_deciding_every_3_steps_gives_compares_episodes(root):
     state = env.reset(seed=1)[1]["state"]
     with pytest.raises(ValueError, match="decision_steps"):
         policy.act_batch(np.stack([state, state]))
+
+
+@pytest.mark.parametrize("density,n", [(0.11, 20), (0.05, 5), (0.2, 5)])
+def test_an_ensemble_from_python_gives_compares_episodes(root, density, n):
+    # The pasac-ens3 row's first seed (results/ensemble-row/): three t68 runs on the mean of
+    # their commands, each member fed as its own train_config.json says, as compare fed them.
+    data = json.loads((root / "results" / "ensemble-row" / "results.json").read_text())
+    env_cfg, episodes = data["settings"]["env"], data["episodes"]
+    manifest = "checkpoints/ens3/seed1.toml"
+    rows = [
+        e for e in episodes
+        if e["controller"] == "pasac-ens3" and e["density"] == density
+        and e["checkpoint"] == manifest
+    ][:n]
+    assert len(rows) == n
+    env = lanechange.LaneChangeEnv(env_cfg, density=density)
+    policy = lanechange.PasacPolicy.load(root / manifest)
+    assert isinstance(policy, lanechange.EnsemblePolicy)
+    assert (len(policy), policy.combine) == (3, "mean")
+    check(rows, env, policy)
+    check(rows[:2], env, pickle.loads(pickle.dumps(policy)))
+    check(rows[:2], env, lanechange.EnsemblePolicy.load(root / manifest, env_cfg))
+    # Its members hold after a lane change and decide every 3 steps.
+    state = env.reset(seed=1)[1]["state"]
+    with pytest.raises(ValueError, match="change_hold_s"):
+        policy.act_batch(np.stack([state, state]))
+
+
+def test_an_ensemble_of_one_acts_as_its_member(root, tmp_path):
+    # A one-member ensemble's median and mean are the member's own command and its majority is
+    # the member's own decision; batching works for members that keep no state.
+    (tmp_path / "one.toml").write_text(
+        f'members = ["{(root / "checkpoints/seed2/final.pasac").as_posix()}"]\n'
+    )
+    one = lanechange.EnsemblePolicy.load(tmp_path / "one.toml")
+    alone = lanechange.PasacPolicy.load(root / "checkpoints/seed2/final.pasac")
+    assert (len(one), one.combine) == (1, "median")
+    env = lanechange.LaneChangeEnv()
+    _, info = env.reset(seed=9)
+    states = []
+    for _ in range(60):
+        k1, a1 = one.act(info)
+        k2, a2 = alone.act(info)
+        assert k1 == k2 and (a1 == a2).all()
+        states.append(info["state"])
+        _, _, term, trunc, info = env.step((k1, a1))
+        assert not (term or trunc)
+    k, a = one.act_batch(np.stack(states))
+    kb, ab = alone.act_batch(np.stack(states))
+    assert (k == kb).all() and (a == ab).all()
 
 
 def test_batched_policies_match_the_single_ones(root):

@@ -26,7 +26,7 @@ from ._lanechange import (
 )
 from .env import LaneChangeEnv
 from .hybrid import HardMoveEnv, PlatformEnv
-from .policies import PasacPolicy, TlaccPolicy
+from .policies import EnsemblePolicy, PasacPolicy, TlaccPolicy
 from .training import train
 from .vector import LaneChangeVectorEnv
 
@@ -62,6 +62,7 @@ _register_envs()
 
 __all__ = [
     "ENV_ID",
+    "EnsemblePolicy",
     "HARD_MOVE_ID",
     "HardMoveEnv",
     "LaneChangeEnv",

@@ -92,11 +92,18 @@ class PasacPolicy:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], config: ConfigLike = None) -> "PasacPolicy":
-        """Loads a checkpoint written by the Rust side (``final.pasac``). The observation scale
-        comes from ``config``, else from the ``train_config.json`` beside the checkpoint, else
-        the default; the action reading and the hold after a lane change (what only the learner
-        sees) always come from that ``train_config.json`` when there is one."""
+        """Loads a checkpoint written by the Rust side (``final.pasac``), fed as ``compare``
+        feeds it: what only the learner sees (its observation reading, its action reading, its
+        hold after a lane change, its steps per decision) comes from the ``train_config.json``
+        beside the checkpoint when there is one. The environment (the decoder's limits and, for
+        a policy correcting the MPC, the MPC's settings) comes from ``config``, else from that
+        ``train_config.json``, else the default; without a ``train_config.json`` the observation
+        reading is ``config``'s too. An ensemble's
+        manifest (a ``.toml`` file, as ``compare --checkpoint`` reads it) loads as an
+        :class:`EnsemblePolicy`."""
         p = Path(path)
+        if p.suffix == ".toml":
+            return EnsemblePolicy.load(p, config)
         if config is None:
             beside = p.parent / "train_config.json"
             if beside.is_file():
@@ -126,3 +133,37 @@ class PasacPolicy:
 
 def _rebuild_pasac(data: bytes, config_json: str, learner_json: str = "") -> PasacPolicy:
     return PasacPolicy(_lanechange.PasacCore.from_bytes(data, config_json, learner_json))
+
+
+class EnsemblePolicy(PasacPolicy):
+    """Several PASAC checkpoints acting as one, as ``compare`` evaluates an ensemble's manifest
+    (``members = [...]`` relative to the manifest's folder, ``accel = "median"`` or ``"mean"``):
+    every member acts on the same state, the command is the median (or mean) of their
+    accelerations and the lane changes when more than half of them ask for it. Load with
+    :meth:`load` (or :meth:`PasacPolicy.load` on a ``.toml`` file)."""
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], config: ConfigLike = None) -> "EnsemblePolicy":
+        """Loads the manifest at ``path`` and its members, each fed as the ``train_config.json``
+        beside it says (:meth:`PasacPolicy.load`), in the environment ``config`` (without it,
+        the first member's training environment)."""
+        config_json = None if config is None else env_config_json(config)
+        return cls(_lanechange.EnsembleCore.load(os.fspath(path), config_json))
+
+    def __len__(self) -> int:
+        """The number of members."""
+        return len(self._core)
+
+    @property
+    def combine(self) -> str:
+        """How the members' accelerations are combined: ``"median"`` or ``"mean"``."""
+        return self._core.combine
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_rebuild_ensemble, (self._core.member_parts(), self._core.config_json,
+                                    self._core.combine))
+
+
+def _rebuild_ensemble(members: list[tuple[bytes, str]], config_json: str,
+                      combine: str) -> EnsemblePolicy:
+    return EnsemblePolicy(_lanechange.EnsembleCore.from_parts(members, config_json, combine))
