@@ -24,10 +24,16 @@ pub struct CheckpointRecord {
     pub sha256: String,
     /// The seed it was trained with, from the `train_config.json` beside it (`None` without one).
     pub training_seed: Option<u64>,
+    /// For an ensemble's manifest, its members as found on disk (the manifest's own hash does
+    /// not cover the files it names); absent for a checkpoint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub members: Option<Vec<CheckpointRecord>>,
 }
 
 impl CheckpointRecord {
-    /// Hashes the checkpoint at `path`.
+    /// Hashes the checkpoint at `path`; for an ensemble's manifest
+    /// ([`crate::ensemble::is_manifest`]) also each member it names, with the seed in the
+    /// `train_config.json` beside the member.
     pub fn from_file(path: &Path, training_seed: Option<u64>) -> Result<Self, ReportError> {
         use sha2::{Digest, Sha256};
         let bytes = std::fs::read(path).map_err(|source| ReportError::Io {
@@ -36,10 +42,33 @@ impl CheckpointRecord {
         })?;
         let digest = Sha256::digest(&bytes);
         let sha256 = digest.iter().map(|b| format!("{b:02x}")).collect();
+        let members = if crate::ensemble::is_manifest(path) {
+            let manifest = crate::ensemble::EnsembleManifest::read(path).map_err(|e| {
+                ReportError::Manifest {
+                    path: path.to_path_buf(),
+                    reason: e.to_string(),
+                }
+            })?;
+            let records = manifest
+                .members
+                .iter()
+                .map(|m| {
+                    let seed = crate::train::trained_config(m)
+                        .ok()
+                        .flatten()
+                        .map(|c| c.seed);
+                    Self::from_file(m, seed)
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Some(records)
+        } else {
+            None
+        };
         Ok(Self {
             path: path.display().to_string(),
             sha256,
             training_seed,
+            members,
         })
     }
 }

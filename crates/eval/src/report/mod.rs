@@ -53,6 +53,14 @@ pub enum ReportError {
         /// The underlying error.
         source: serde_json::Error,
     },
+    /// An ensemble's manifest could not be read.
+    #[error("cannot read the ensemble manifest {}: {reason}", path.display())]
+    Manifest {
+        /// The manifest.
+        path: PathBuf,
+        /// What was wrong with it.
+        reason: String,
+    },
 }
 
 /// The training density, that of the paper's Table 3, veh/s.
@@ -427,6 +435,43 @@ mod tests {
     }
 
     #[test]
+    fn an_ensemble_manifest_is_recorded_with_its_members_hashes() {
+        let dir = tmp_dir("manifest");
+        std::fs::create_dir_all(dir.join("m")).unwrap();
+        // sha256("abc") and sha256("") (FIPS 180-2 and the empty-message vector).
+        std::fs::write(dir.join("m/a.pasac"), "abc").unwrap();
+        std::fs::write(dir.join("b.pasac"), "").unwrap();
+        let manifest = dir.join("ens.toml");
+        std::fs::write(&manifest, "members = [\"m/a.pasac\", \"b.pasac\"]\n").unwrap();
+        let record = CheckpointRecord::from_file(&manifest, None).unwrap();
+        let members = record.members.as_ref().unwrap();
+        let shas: Vec<&str> = members.iter().map(|m| m.sha256.as_str()).collect();
+        assert_eq!(
+            shas,
+            [
+                "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad",
+                "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+            ]
+        );
+        assert_eq!(members[0].path, dir.join("m/a.pasac").display().to_string());
+        assert!(members.iter().all(|m| m.members.is_none()));
+        // Written and read back, the members stay; a checkpoint's record has no such field.
+        let text = serde_json::to_string(&record).unwrap();
+        assert_eq!(
+            serde_json::from_str::<CheckpointRecord>(&text).unwrap(),
+            record
+        );
+        let plain = serde_json::to_string(&members[1]).unwrap();
+        assert!(!plain.contains("members"), "{plain}");
+        // A member missing on disk is an error naming it.
+        std::fs::remove_file(dir.join("b.pasac")).unwrap();
+        let err = CheckpointRecord::from_file(&manifest, None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("b.pasac"), "{err}");
+    }
+
+    #[test]
     fn results_json_round_trip() {
         let res = results();
         let s = summarize(&res);
@@ -439,6 +484,7 @@ mod tests {
             record.sha256,
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
+        assert_eq!(record.members, None);
         let mut res = res;
         for e in res.iter_mut().filter(|e| e.controller == k("pasac")) {
             e.checkpoint = Some(record.path.clone());
