@@ -200,6 +200,25 @@ fn read_bytes(path: &Path) -> PyResult<Vec<u8>> {
         .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
 }
 
+/// The actions of `ctrl`, a policy that keeps no state within an episode, for a batch of state
+/// vectors, decided one after another with the GIL released.
+fn act_rows<'py, C: Controller + Send>(
+    py: Python<'py>,
+    ctrl: &mut C,
+    states: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let view = states.as_array();
+    let obs = rows(&view)?;
+    let acts = py
+        .detach(|| {
+            obs.iter()
+                .map(|o| ctrl.act(o))
+                .collect::<lanechange_eval::Result<Vec<_>>>()
+        })
+        .map_err(to_py)?;
+    batch(py, &acts)
+}
+
 /// The error of `act_batch` on a policy that keeps state within an episode.
 fn stateful_batch_error() -> PyErr {
     value_error(
@@ -272,17 +291,7 @@ impl PasacCore {
         if self.ctrl.is_stateful() {
             return Err(stateful_batch_error());
         }
-        let view = states.as_array();
-        let obs = rows(&view)?;
-        let ctrl = &mut self.ctrl;
-        let acts = py
-            .detach(|| {
-                obs.iter()
-                    .map(|o| ctrl.act(o))
-                    .collect::<lanechange_eval::Result<Vec<_>>>()
-            })
-            .map_err(to_py)?;
-        batch(py, &acts)
+        act_rows(py, &mut self.ctrl, states)
     }
 
     /// The checkpoint's bytes.
@@ -414,17 +423,7 @@ impl EnsembleCore {
         if self.stateful {
             return Err(stateful_batch_error());
         }
-        let view = states.as_array();
-        let obs = rows(&view)?;
-        let ctrl = &mut self.ctrl;
-        let acts = py
-            .detach(|| {
-                obs.iter()
-                    .map(|o| ctrl.act(o))
-                    .collect::<lanechange_eval::Result<Vec<_>>>()
-            })
-            .map_err(to_py)?;
-        batch(py, &acts)
+        act_rows(py, &mut self.ctrl, states)
     }
 
     /// Each member's `(checkpoint bytes, learner config JSON)`.
