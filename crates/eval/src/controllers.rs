@@ -404,6 +404,9 @@ pub struct PasacController {
     action: HybridAction,
     /// Environment steps per decision ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)).
     decision_steps: u32,
+    /// How far the change's weight must exceed keeping's
+    /// ([`TrainConfig::change_margin`](crate::train::TrainConfig::change_margin)).
+    change_margin: f64,
     /// Steps since the last decision, in `0..decision_steps`.
     since_decision: u32,
     /// Whether the last `act` decided ([`Controller::decided`]).
@@ -431,14 +434,16 @@ impl PasacController {
 
     /// Feeds the policy as `cfg` trained it: its observation reading (`cfg.env.obs`), its action
     /// reading ([`TrainConfig::action`](crate::train::TrainConfig::action)), its hold after a
-    /// lane change ([`TrainConfig::change_hold_s`](crate::train::TrainConfig::change_hold_s))
-    /// and its steps per decision
-    /// ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)).
+    /// lane change ([`TrainConfig::change_hold_s`](crate::train::TrainConfig::change_hold_s)),
+    /// its steps per decision
+    /// ([`TrainConfig::decision_steps`](crate::train::TrainConfig::decision_steps)) and its
+    /// margin for a change ([`TrainConfig::change_margin`](crate::train::TrainConfig::change_margin)).
     pub fn with_learner(mut self, cfg: &crate::train::TrainConfig) -> Self {
         self.scale = cfg.env.obs;
         self.decoder = ActionDecoder::new(cfg.action, &self.env);
         self.hold = ChangeHold::new(cfg.change_hold_s, self.env.sim.dt);
         self.decision_steps = cfg.decision_steps.max(1);
+        self.change_margin = cfg.change_margin;
         self.potential = cfg.potential();
         self.trained = (cfg.env, cfg.reward_scale);
         self
@@ -462,6 +467,17 @@ impl PasacController {
     /// instance must not act for several episodes at once.
     pub fn is_stateful(&self) -> bool {
         self.hold.hold > 0.0 || self.decision_steps > 1 || self.decoder.reading().is_stateful()
+    }
+
+    /// Whether the last decision asks to change lanes: the argmax weight, or with a
+    /// [`TrainConfig::change_margin`](crate::train::TrainConfig::change_margin) the change's
+    /// weight above keeping's by more than it.
+    fn wants_change(&self) -> bool {
+        if self.change_margin == 0.0 {
+            return self.action.discrete == 1;
+        }
+        let w = &self.action.weights;
+        w[1] - w[0] > self.change_margin as f32
     }
 
     /// Environment steps per decision (from its `train_config.json`; 1 without one).
@@ -518,6 +534,7 @@ impl PasacController {
             env: *env,
             action,
             decision_steps: 1,
+            change_margin: 0.0,
             since_decision: 0,
             last_decided: true,
             potential: crate::train::Potential::default(),
@@ -556,7 +573,7 @@ impl Controller for PasacController {
         }
         Ok(Action {
             accel,
-            change_lane: decide && self.action.discrete == 1 && !holding,
+            change_lane: decide && self.wants_change() && !holding,
         })
     }
     fn decided(&self) -> bool {

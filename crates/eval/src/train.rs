@@ -68,6 +68,14 @@ pub struct TrainConfig {
     /// `train_config.json`. Omitted there while 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub change_hold_s: f64,
+    /// The deterministic policy's margin for a lane change, in `[0, 1)`: it asks to change only
+    /// when the change's weight exceeds keeping's by more than this (each weight in `[0, 1]`).
+    /// Default 0: the argmax weight (the paper's PASAC). Only the evaluated policy reads it:
+    /// training samples its actions as before, so a margin can be set on a trained run's
+    /// `train_config.json` and chosen on validation traffic (round 27). It travels with the
+    /// checkpoint there; omitted while 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub change_margin: f64,
     /// Environment steps per learner decision (>= 1). Default 1: the learner acts every 0.1 s
     /// step (the paper's PASAC). With `k > 1` its continuous action is applied at each of the
     /// next `k` steps (read by [`Self::action`] at each), its change request only at the
@@ -219,6 +227,12 @@ impl TrainConfig {
                 format!("must be finite and >= 0, got {}", self.change_hold_s),
             ));
         }
+        if !(self.change_margin.is_finite() && (0.0..1.0).contains(&self.change_margin)) {
+            return Err(invalid(
+                "change_margin",
+                format!("must be finite and in [0, 1), got {}", self.change_margin),
+            ));
+        }
         let non_negative = |field: &'static str, x: f64| {
             if x.is_finite() && x >= 0.0 {
                 Ok(())
@@ -301,6 +315,7 @@ impl Default for TrainConfig {
             reward_scale: 1.0,
             action: ActionReading::Accel,
             change_hold_s: 0.0,
+            change_margin: 0.0,
             decision_steps: 1,
             leader_gap_potential: 0.0,
             speed_potential: 0.0,
