@@ -6,7 +6,8 @@ v200-d0.20, written by scripts/revalidate.py), pools the config's runs (one CSV 
 and prints the share of episodes with 0, 1, 2, 3 and 4+ changes beside TLACC's on the same
 episodes, the mean changes an episode, and the config's mean reward minus TLACC's on the same
 episode, by the config's count, then by who changed lanes at all (it, TLACC, both, neither):
-the share of episodes, the mean difference there, and its part of the mean difference. Last,
+the share of episodes, the mean difference there, and its part of the mean difference; the
+episodes where both changed by the two counts (round 27's evidence). Last,
 the floor under the count with the config's choice of episodes kept: the share of episodes in
 which it changed lanes at all (what the count would be with one change in each), beside TLACC's.
 
@@ -70,6 +71,18 @@ def main():
             v = cross[key]
             mean = sum(v) / len(v) if v else float("nan")
             print(f"  {name:<20}  {len(v) / n:5.3f}  {mean:+16.2f}  {sum(v) / n:+18.2f}")
+        pairs = collections.defaultdict(list)
+        for run in runs:
+            for r in read(run):
+                t = tlacc[r["seed"]]
+                a, b = int(r["lane_changes"]), int(t["lane_changes"])
+                if a > 0 and b > 0:
+                    pairs[(min(a, 3), min(b, 3))].append(
+                        float(r["total_reward"]) - float(t["total_reward"]))
+        print("  where both changed, by its changes and TLACC's (3: 3 or more)")
+        print("  it  TLACC  share  reward - TLACC's  its sum an episode")
+        for (a, b), v in sorted(pairs.items()):
+            print(f"  {a:>2}  {b:>5}  {len(v) / n:5.3f}  {sum(v) / len(v):+16.2f}  {sum(v) / n:+18.2f}")
         changed = (len(cross[(True, False)]) + len(cross[(True, True)])) / n
         t_changed = sum(int(r["lane_changes"]) > 0 for r in tlacc.values()) / len(tlacc)
         print(f"  one change in each episode it changed lanes in: {changed:.2f} an episode "

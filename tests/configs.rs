@@ -244,7 +244,7 @@ fn tuning_configs_parse_validate_and_the_tuned_ones_are_their_trials() {
         n += 1;
     }
     // Round 1's t01-t12, round 2's t13-t24, round 3's t25-t33 and round 4's t34 on.
-    assert_eq!(n, 98);
+    assert_eq!(n, 101);
     // Each tuned config is its trial at its steps (round 3's within Table 2's 300,000
     // environment steps); only the checkpoint interval may differ.
     for (tuned, trial, steps) in [
