@@ -210,6 +210,7 @@ fn learner_fields_config_lists_every_learner_field_at_its_default() {
         "reward_scale",
         "action",
         "change_hold_s",
+        "change_margin",
         "decision_steps",
         "leader_gap_potential",
         "speed_potential",
