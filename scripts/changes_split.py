@@ -39,23 +39,25 @@ def main():
             print(f"{flow} veh/s: no runs of {args.config} in {d}")
             continue
         tlacc = {r["seed"]: r for r in read(os.path.join(d, "tlacc.csv"))}
-        share = collections.Counter()
-        diff = collections.defaultdict(list)
-        changes = 0
-        n = 0
-        for run in runs:
-            for r in read(run):
-                k = int(r["lane_changes"])
-                changes += k
-                n += 1
-                share[min(k, 4)] += 1
-                diff[min(k, 4)].append(float(r["total_reward"]) - float(tlacc[r["seed"]]["total_reward"]))
-        cross = collections.defaultdict(list)
+        # Each episode once: its changes, TLACC's on the same traffic, and its reward minus TLACC's.
+        episodes = []
         for run in runs:
             for r in read(run):
                 t = tlacc[r["seed"]]
-                key = (int(r["lane_changes"]) > 0, int(t["lane_changes"]) > 0)
-                cross[key].append(float(r["total_reward"]) - float(t["total_reward"]))
+                episodes.append((int(r["lane_changes"]), int(t["lane_changes"]),
+                                 float(r["total_reward"]) - float(t["total_reward"])))
+        n = len(episodes)
+        changes = sum(a for a, _, _ in episodes)
+        share = collections.Counter()
+        diff = collections.defaultdict(list)
+        cross = collections.defaultdict(list)
+        pairs = collections.defaultdict(list)
+        for a, b, dr in episodes:
+            share[min(a, 4)] += 1
+            diff[min(a, 4)].append(dr)
+            cross[(a > 0, b > 0)].append(dr)
+            if a > 0 and b > 0:
+                pairs[(min(a, 3), min(b, 3))].append(dr)
         t_share = collections.Counter(min(int(r["lane_changes"]), 4) for r in tlacc.values())
         t_changes = sum(int(r["lane_changes"]) for r in tlacc.values()) / len(tlacc)
         print(f"{flow} veh/s, {len(runs)} runs x {n // len(runs)} episodes: "
@@ -71,14 +73,6 @@ def main():
             v = cross[key]
             mean = sum(v) / len(v) if v else float("nan")
             print(f"  {name:<20}  {len(v) / n:5.3f}  {mean:+16.2f}  {sum(v) / n:+18.2f}")
-        pairs = collections.defaultdict(list)
-        for run in runs:
-            for r in read(run):
-                t = tlacc[r["seed"]]
-                a, b = int(r["lane_changes"]), int(t["lane_changes"])
-                if a > 0 and b > 0:
-                    pairs[(min(a, 3), min(b, 3))].append(
-                        float(r["total_reward"]) - float(t["total_reward"]))
         print("  where both changed, by its changes and TLACC's (3: 3 or more)")
         print("  it  TLACC  share  reward - TLACC's  its sum an episode")
         for (a, b), v in sorted(pairs.items()):
